@@ -1,0 +1,287 @@
+"""The ``qpath`` command. ``main(argv) -> int`` is the whole CLI, testable in-process.
+
+Exit codes: 0 success, 1 no path (or a check that failed), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+
+from . import __version__
+from .errors import InputError, NoPathError, QpathError
+from .grid import METRICS, Cell, Grid
+
+PROG = "qpath"
+
+MAIN_EPILOG = """\
+examples:
+  qpath plan examples/paper-8x8.txt                 optimal path of the paper's 8x8 example
+  qpath plan examples/paper-10x10.txt --metric steps --json
+  qpath gen maze --size 21x21 --seed 1 -o maze.txt  write a generated map
+
+run 'qpath COMMAND --help' for the options of a command."""
+
+PLAN_EPILOG = """\
+examples:
+  qpath plan examples/paper-8x8.txt
+  qpath plan examples/paper-8x8.txt --start 6,2 --goal 6 --metric steps
+  qpath plan maps/arena.map --start 3,3 --goal 40,45 --json
+  qpath plan maps/arena.map.scen --sample 20     check the referee against a Moving AI .scen
+
+CELL is a node number (50) or row,col (6,2); node = row * width + col."""
+
+GEN_EPILOG = """\
+examples:
+  qpath gen random --size 32x32 --density 0.2 --seed 0 -o random.txt
+  qpath gen maze --size 21x41 --seed 3
+  qpath gen rooms --size 64x64 --seed 1 -o rooms.map"""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors raise instead of exiting, so ``main`` returns a code."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _formatter(prog: str) -> argparse.HelpFormatter:
+    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+
+
+def _add_common_map_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--start", metavar="CELL", help="start cell (default: the map's S)")
+    p.add_argument("--goal", metavar="CELL", help="goal cell (default: the map's G)")
+    p.add_argument(
+        "--metric", choices=METRICS, default="octile", help="move costs (default: octile)"
+    )
+    p.add_argument(
+        "--corner-cutting",
+        action="store_true",
+        help="allow diagonal moves past a blocked orthogonal neighbour",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog=PROG,
+        description="Learn the shortest collision-free path on a grid map with Q-learning, "
+        "checked against an exact planner.",
+        epilog=MAIN_EPILOG,
+        formatter_class=_formatter,
+    )
+    parser.add_argument("--version", action="version", version=f"qpath {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p = sub.add_parser(
+        "plan",
+        help="exact optimal path (the referee)",
+        description="Print the optimal path from start to goal, its cost and a drawing.",
+        epilog=PLAN_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument(
+        "map", metavar="MAP", help="map file (.txt ASCII, .map Moving AI, .json), or a .scen"
+    )
+    _add_common_map_options(p)
+    p.add_argument(
+        "--sample", type=int, metavar="N", help="with a .scen: check N evenly spaced scenarios"
+    )
+    p.set_defaults(run=_cmd_plan)
+
+    p = sub.add_parser(
+        "gen",
+        help="generate a map",
+        description="Generate a random, maze or rooms map and write it (stdout by default).",
+        epilog=GEN_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument("kind", choices=["random", "maze", "rooms"])
+    p.add_argument("--size", default="16x16", metavar="HxW", help="rows x cols (default 16x16)")
+    p.add_argument("--density", type=float, help="random: obstacle probability (default 0.2)")
+    p.add_argument("--corridor", type=int, help="maze: corridor width in cells (default 1)")
+    p.add_argument("--room", type=int, help="rooms: room side in cells (default 8)")
+    p.add_argument("--seed", type=int, help="random seed (default: fresh)")
+    p.add_argument("-o", "--output", metavar="FILE", help="write here (.txt, .map, .json)")
+    p.set_defaults(run=_cmd_gen)
+    return parser
+
+
+# --- helpers -------------------------------------------------------------------------------
+
+
+def _load(path: str) -> Grid:
+    from .mapio import read_map
+
+    return read_map(path)
+
+
+def _endpoints(grid: Grid, args: argparse.Namespace) -> Grid:
+    """The grid with --start/--goal applied and both present."""
+    start = grid.parse_cell(args.start, what="--start") if args.start else grid.start
+    goal = grid.parse_cell(args.goal, what="--goal") if args.goal else grid.goal
+    if start is None:
+        raise InputError("no start: the map has no S; give --start CELL")
+    if goal is None:
+        raise InputError("no goal: the map has no G; give --goal CELL")
+    return grid.replace(start=start, goal=goal)
+
+
+def _cell_json(cell: Cell) -> list[int]:
+    return [int(cell[0]), int(cell[1])]
+
+
+def _cell_text(cell: Cell | list[int]) -> str:
+    return f"{cell[0]},{cell[1]}"
+
+
+def _print_json(obj: object) -> None:
+    print(json.dumps(obj))
+
+
+# --- commands ------------------------------------------------------------------------------
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from .mapio import format_ascii
+    from .plan import shortest_path
+
+    if args.map.endswith(".scen"):
+        return _plan_scenarios(args)
+    grid = _endpoints(_load(args.map), args)
+    result = shortest_path(grid, metric=args.metric, corner_cutting=args.corner_cutting)
+    if args.json:
+        _print_json(
+            {
+                "map": args.map,
+                "path": [_cell_json(c) for c in result.path],
+                "nodes": result.nodes,
+                "cost": result.cost,
+                "moves": len(result.path) - 1,
+                "metric": args.metric,
+                "corner_cutting": args.corner_cutting,
+                "start": _cell_json(grid.start),
+                "goal": _cell_json(grid.goal),
+            }
+        )
+        return 0
+    print(f"path (nodes): {' '.join(map(str, result.nodes))}")
+    print(f"path (cells): {' '.join(_cell_text(c) for c in result.path)}")
+    rule = "corner cutting allowed" if args.corner_cutting else "no corner cutting"
+    print(f"cost: {result.cost:.6g} ({args.metric}, {rule}), {len(result.path) - 1} moves")
+    if grid.height <= 64 and grid.width <= 120:
+        print()
+        print(format_ascii(grid, path_cells=result.path), end="")
+    return 0
+
+
+def _plan_scenarios(args: argparse.Namespace) -> int:
+    """``qpath plan FILE.scen``: referee against the scenario file's optimal lengths."""
+    from .mapio import load_scenarios
+    from .plan import shortest_path
+
+    grid, scenarios = load_scenarios(args.map)
+    if args.sample is not None:
+        if args.sample < 1:
+            raise InputError("--sample must be at least 1")
+        step = max(1, len(scenarios) // args.sample)
+        scenarios = scenarios[::step][: args.sample]
+    rows, bad = [], 0
+    for sc in scenarios:
+        g = grid.replace(start=sc.start, goal=sc.goal)
+        try:
+            cost = shortest_path(g, metric="octile").cost
+        except NoPathError:
+            cost = float("inf")
+        ok = _matches_scen(cost, sc.optimal)
+        bad += not ok
+        rows.append(
+            {
+                "index": sc.index,
+                "bucket": sc.bucket,
+                "start": _cell_json(sc.start),
+                "goal": _cell_json(sc.goal),
+                "scen_optimal": sc.optimal,
+                "cost": cost,
+                "match": ok,
+            }
+        )
+    if args.json:
+        _print_json({"scen": args.map, "scenarios": len(rows), "mismatches": bad, "rows": rows})
+    else:
+        print(
+            f"{'index':>6} {'bucket':>6} {'start':>9} {'goal':>9} {'.scen':>12} {'referee':>12}  ok"
+        )
+        for r in rows:
+            print(
+                f"{r['index']:>6} {r['bucket']:>6} {_cell_text(r['start']):>9} "
+                f"{_cell_text(r['goal']):>9} {r['scen_optimal']:>12.6f} "
+                f"{r['cost']:>12.6f}  {'yes' if r['match'] else 'NO'}"
+            )
+        print(f"{len(rows) - bad} of {len(rows)} scenarios match the .scen optimal length")
+    return 1 if bad else 0
+
+
+def _matches_scen(cost: float, optimal: float) -> bool:
+    """Equal within the .scen files' printed precision (1e-3 relative, or 0.006 absolute)."""
+    return abs(cost - optimal) <= max(1e-3 * abs(optimal), 0.006)
+
+
+def _cmd_gen(args: argparse.Namespace) -> int:
+    from .mapio import format_ascii, generate, parse_size, write_map
+
+    height, width = parse_size(args.size)
+    extra = {k: v for k, v in (("corridor", args.corridor), ("room", args.room)) if v is not None}
+    grid = generate(args.kind, height, width, density=args.density, seed=args.seed, **extra)
+    if args.output:
+        write_map(grid, args.output)
+        print(f"wrote {args.output} ({height}x{width} {args.kind} map)", file=sys.stderr)
+    else:
+        print(format_ascii(grid), end="")
+    return 0
+
+
+# --- entry point ---------------------------------------------------------------------------
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:
+        print(f"{exc}\nrun '{PROG} --help' for usage", file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help / --version
+        return int(exc.code or 0)
+    run: Callable[[argparse.Namespace], int] | None = getattr(args, "run", None)
+    if run is None:
+        parser.print_help()
+        return 2
+    try:
+        return run(args)
+    except InputError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except NoPathError as exc:
+        print(f"{PROG}: {exc}", file=sys.stderr)
+        return 1
+    except QpathError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,325 @@
+"""The grid map model: cells, node numbers, the one move table, move costs, the corner rule.
+
+Conventions (DESIGN.md): a cell is ``(row, col)``, 0-based, row 0 at the top; its node number is
+``row * width + col``. The 8 moves are, in this fixed order, N, NE, E, SE, S, SW, W, NW. A move off
+the map is a *wall hit*, a move into a blocked cell (or, without corner cutting, a diagonal move
+past a blocked orthogonal neighbour) an *obstacle hit*: the robot stays where it is.
+
+>>> g = Grid.from_rows(["..#", "...", "S.G"])
+>>> g.shape, g.start, g.goal, g.node((2, 2))
+((3, 3), (2, 0), (2, 2), 8)
+>>> [Move(m).name for m, _ in g.neighbors((1, 1))]
+['N', 'E', 'SE', 'S', 'SW', 'W', 'NW']
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Literal, NamedTuple
+
+import numpy as np
+
+from .errors import CellError, InputError
+
+__all__ = [
+    "HIT_OBSTACLE",
+    "HIT_WALL",
+    "METRICS",
+    "MOVED",
+    "MOVE_DELTAS",
+    "Cell",
+    "Grid",
+    "Metric",
+    "Move",
+    "Transitions",
+    "check_metric",
+    "distance_field",
+    "move_costs",
+    "parse_cell",
+]
+
+Cell = tuple[int, int]
+Metric = Literal["octile", "steps"]
+METRICS: tuple[Metric, ...] = ("octile", "steps")
+
+#: Outcome codes of a move, as stored in :attr:`Transitions.outcome`.
+MOVED, HIT_WALL, HIT_OBSTACLE = 0, 1, 2
+
+
+class Move(IntEnum):
+    """The 8 moves, clockwise from north. This order is the contract for every table."""
+
+    N = 0
+    NE = 1
+    E = 2
+    SE = 3
+    S = 4
+    SW = 5
+    W = 6
+    NW = 7
+
+
+#: ``MOVE_DELTAS[m] = (d_row, d_col)`` for move ``m``.
+MOVE_DELTAS = np.array(
+    [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)], dtype=np.int64
+)
+MOVE_DELTAS.flags.writeable = False
+_DIAGONAL = (MOVE_DELTAS[:, 0] != 0) & (MOVE_DELTAS[:, 1] != 0)
+
+
+def check_metric(metric: str) -> Metric:
+    """Return ``metric`` if it is a known metric, else raise :class:`InputError`."""
+    if metric not in METRICS:
+        raise InputError(f"unknown metric {metric!r}; choose one of {', '.join(METRICS)}")
+    return metric  # type: ignore[return-value]
+
+
+def move_costs(metric: Metric = "octile") -> np.ndarray:
+    """Cost of each of the 8 moves: octile (1 or sqrt 2) or steps (always 1).
+
+    >>> move_costs("octile").round(3).tolist()
+    [1.0, 1.414, 1.0, 1.414, 1.0, 1.414, 1.0, 1.414]
+    """
+    check_metric(metric)
+    if metric == "steps":
+        return np.ones(8)
+    return np.where(_DIAGONAL, math.sqrt(2.0), 1.0)
+
+
+def distance_field(shape: tuple[int, int], goal: Cell, metric: Metric = "octile") -> np.ndarray:
+    """Obstacle-free distance from every cell to ``goal``: octile or Chebyshev (``steps``).
+
+    It is exact on an empty map and a lower bound (an admissible heuristic) on any map.
+    Returns a float array of ``shape``.
+    """
+    check_metric(metric)
+    rows, cols = np.indices(shape)
+    dr = np.abs(rows - goal[0])
+    dc = np.abs(cols - goal[1])
+    lo, hi = np.minimum(dr, dc), np.maximum(dr, dc)
+    if metric == "steps":
+        return hi.astype(np.float64)
+    return (hi - lo) + math.sqrt(2.0) * lo
+
+
+class Transitions(NamedTuple):
+    """The deterministic dynamics of a grid, as arrays indexed ``[node, move]``.
+
+    ``next_node`` is where the robot ends (itself on a hit); ``outcome`` is
+    :data:`MOVED`, :data:`HIT_WALL` or :data:`HIT_OBSTACLE`.
+    """
+
+    next_node: np.ndarray  # int64 (cells, 8)
+    outcome: np.ndarray  # int8 (cells, 8)
+
+
+_CELL_RE = re.compile(r"^\s*(-?\d+)\s*(?:,\s*(-?\d+)\s*)?$")
+
+
+def parse_cell(text: str | int | Cell, shape: tuple[int, int], *, what: str = "cell") -> Cell:
+    """Read a cell given as a node number (``50``) or ``row,col`` (``6,2``) and check bounds.
+
+    >>> parse_cell("50", (8, 8)), parse_cell("6,2", (8, 8))
+    ((6, 2), (6, 2))
+    """
+    height, width = shape
+    if isinstance(text, tuple):
+        row, col = (int(v) for v in text)
+    elif isinstance(text, (int, np.integer)):
+        row, col = divmod(int(text), width) if text >= 0 else (-1, -1)
+        if not 0 <= int(text) < height * width:
+            raise CellError(f"{what} node {int(text)} is outside the map (0..{height * width - 1})")
+    else:
+        m = _CELL_RE.match(str(text))
+        if m is None:
+            raise CellError(
+                f"{what} {text!r} is not a cell: give a node number like 50 or row,col like 6,2"
+            )
+        if m.group(2) is None:
+            return parse_cell(int(m.group(1)), shape, what=what)
+        row, col = int(m.group(1)), int(m.group(2))
+    if not (0 <= row < height and 0 <= col < width):
+        raise CellError(f"{what} ({row}, {col}) is outside the {height}x{width} map")
+    return (row, col)
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    """A grid map: a boolean ``blocked`` array (``True`` = obstacle), optional start and goal.
+
+    The array is copied and made read-only; start and goal, when given, must be free cells.
+    Use :meth:`replace` for a changed copy.
+    """
+
+    blocked: np.ndarray
+    start: Cell | None = None
+    goal: Cell | None = None
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        blocked = np.array(self.blocked, dtype=bool, copy=True)
+        if blocked.ndim != 2 or blocked.shape[0] < 1 or blocked.shape[1] < 1:
+            raise InputError(f"a map must be a non-empty 2-D array, got shape {blocked.shape}")
+        blocked.flags.writeable = False
+        object.__setattr__(self, "blocked", blocked)
+        for name in ("start", "goal"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            cell = parse_cell(tuple(value), blocked.shape, what=name)
+            if blocked[cell]:
+                raise CellError(f"{name} {cell} is on a blocked cell")
+            object.__setattr__(self, name, cell)
+
+    @classmethod
+    def empty(cls, height: int, width: int, **kw: Cell | None) -> Grid:
+        """An obstacle-free ``height`` x ``width`` map."""
+        return cls(np.zeros((height, width), dtype=bool), **kw)
+
+    @classmethod
+    def from_rows(cls, rows: list[str]) -> Grid:
+        """Build from ASCII rows (``.`` free, ``#``/``@`` blocked, ``S`` start, ``G`` goal).
+
+        For reading files with error positions use :func:`qpath.mapio.read_ascii`.
+        """
+        from .mapio import parse_ascii
+
+        return parse_ascii("\n".join(rows))
+
+    # --- geometry -------------------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.blocked.shape  # type: ignore[return-value]
+
+    @property
+    def height(self) -> int:
+        return self.blocked.shape[0]
+
+    @property
+    def width(self) -> int:
+        return self.blocked.shape[1]
+
+    @property
+    def cells(self) -> int:
+        """Number of cells (= number of node numbers)."""
+        return self.blocked.size
+
+    def node(self, cell: Cell) -> int:
+        """Node number of ``cell`` (``row * width + col``)."""
+        return cell[0] * self.width + cell[1]
+
+    def cell(self, node: int) -> Cell:
+        """Cell ``(row, col)`` of node number ``node``."""
+        row, col = divmod(int(node), self.width)
+        return (row, col)
+
+    def in_bounds(self, cell: Cell) -> bool:
+        return 0 <= cell[0] < self.height and 0 <= cell[1] < self.width
+
+    def is_free(self, cell: Cell) -> bool:
+        """``True`` if ``cell`` is inside the map and not blocked."""
+        return self.in_bounds(cell) and not self.blocked[cell]
+
+    def parse_cell(self, text: str | int | Cell, *, what: str = "cell") -> Cell:
+        """:func:`parse_cell` for this map, also refusing blocked cells."""
+        cell = parse_cell(text, self.shape, what=what)
+        if self.blocked[cell]:
+            raise CellError(f"{what} {cell} is on a blocked cell")
+        return cell
+
+    def replace(self, **changes) -> Grid:
+        """A copy with some of ``blocked``, ``start``, ``goal`` changed."""
+        values = {"blocked": self.blocked, "start": self.start, "goal": self.goal}
+        values.update(changes)
+        return Grid(**values)
+
+    # --- moves ----------------------------------------------------------------------------
+    def move(self, cell: Cell, move: int, *, corner_cutting: bool = False) -> tuple[Cell, int]:
+        """Apply ``move`` at ``cell``: the cell the robot ends in and the outcome code."""
+        dr, dc = MOVE_DELTAS[move]
+        row, col = cell[0] + int(dr), cell[1] + int(dc)
+        if not self.in_bounds((row, col)):
+            return cell, HIT_WALL
+        if self.blocked[row, col]:
+            return cell, HIT_OBSTACLE
+        if (
+            dr
+            and dc
+            and not corner_cutting
+            and (self.blocked[cell[0], col] or self.blocked[row, cell[1]])
+        ):
+            return cell, HIT_OBSTACLE
+        return (row, col), MOVED
+
+    def neighbors(self, cell: Cell, *, corner_cutting: bool = False) -> list[tuple[Move, Cell]]:
+        """Legal moves from ``cell`` as ``(move, next_cell)``, in move-table order."""
+        out = []
+        for m in Move:
+            nxt, outcome = self.move(cell, m, corner_cutting=corner_cutting)
+            if outcome == MOVED:
+                out.append((m, nxt))
+        return out
+
+    def transitions(self, *, corner_cutting: bool = False) -> Transitions:
+        """Every move from every cell at once (vectorised; cached per corner rule).
+
+        Moves from a blocked cell are reported as obstacle hits (the robot is never there).
+        """
+        key = bool(corner_cutting)
+        if key not in self._cache:
+            self._cache[key] = _transitions(self.blocked, key)
+        return self._cache[key]
+
+    # --- identity -------------------------------------------------------------------------
+    def fingerprint(self) -> str:
+        """Hash of size, blocked cells and goal: a policy is valid only for its fingerprint."""
+        h = hashlib.sha256()
+        h.update(f"{self.height}x{self.width};goal={self.goal}".encode())
+        h.update(np.packbits(self.blocked).tobytes())
+        return h.hexdigest()[:16]
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Grid):
+            return NotImplemented
+        return (
+            self.shape == other.shape
+            and bool(np.array_equal(self.blocked, other.blocked))
+            and self.start == other.start
+            and self.goal == other.goal
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.fingerprint(), self.start))
+
+    def __repr__(self) -> str:
+        return (
+            f"Grid({self.height}x{self.width}, blocked={int(self.blocked.sum())}, "
+            f"start={self.start}, goal={self.goal})"
+        )
+
+
+def _transitions(blocked: np.ndarray, corner_cutting: bool) -> Transitions:
+    height, width = blocked.shape
+    rows, cols = np.indices(blocked.shape)
+    rows, cols = rows.ravel(), cols.ravel()
+    nodes = np.arange(blocked.size)
+    padded = np.ones((height + 2, width + 2), dtype=bool)  # True = blocked or outside
+    padded[1:-1, 1:-1] = blocked
+    next_node = np.empty((blocked.size, 8), dtype=np.int64)
+    outcome = np.empty((blocked.size, 8), dtype=np.int8)
+    for m, (dr, dc) in enumerate(MOVE_DELTAS):
+        r2, c2 = rows + dr, cols + dc
+        outside = (r2 < 0) | (r2 >= height) | (c2 < 0) | (c2 >= width)
+        hit = padded[r2 + 1, c2 + 1] | blocked.ravel()
+        if dr and dc and not corner_cutting:
+            hit |= padded[rows + 1, c2 + 1] | padded[r2 + 1, cols + 1]
+        code = np.where(outside, HIT_WALL, np.where(hit, HIT_OBSTACLE, MOVED))
+        outcome[:, m] = code
+        next_node[:, m] = np.where(code == MOVED, r2 * width + c2, nodes)
+    next_node.flags.writeable = False
+    outcome.flags.writeable = False
+    return Transitions(next_node, outcome)

@@ -1,0 +1,189 @@
+"""The `qpath` command, in-process through ``main(argv)``: output, JSON and every bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from qpath.cli import main
+
+from .conftest import EXAMPLES, movingai_file
+
+PAPER8 = str(EXAMPLES / "paper-8x8.txt")
+PAPER10 = str(EXAMPLES / "paper-10x10.txt")
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_plan_prints_nodes_cost_and_drawing(capsys):
+    code, out, err = run(capsys, "plan", PAPER8, "--metric", "steps")
+    assert code == 0, err
+    assert out.splitlines()[0].startswith("path (nodes): 50 ")
+    assert "cost: 6 (steps" in out
+    assert "*" in out and "S" in out and "G" in out
+
+
+def test_plan_json_has_the_contract_fields(capsys):
+    code, out, _ = run(capsys, "plan", PAPER10, "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert {"path", "nodes", "cost", "metric", "start", "goal"} <= data.keys()
+    assert data["nodes"][0] == 30 and data["nodes"][-1] == 39
+    assert data["path"][0] == [3, 0] and data["start"] == [3, 0] and data["goal"] == [3, 9]
+    assert data["cost"] == pytest.approx(7 + 3 * math.sqrt(2))
+    assert data["metric"] == "octile"
+
+
+@pytest.mark.parametrize("cell", ["50", "6,2", " 6 , 2 "], ids=["node", "row-col", "spaces"])
+def test_plan_accepts_both_cell_forms(capsys, cell):
+    code, out, _ = run(capsys, "plan", PAPER8, "--start", cell, "--json")
+    assert code == 0
+    assert json.loads(out)["start"] == [6, 2]
+
+
+def test_plan_checks_a_movingai_scen_file(capsys):
+    scen = movingai_file("den201d.map.scen")
+    code, out, err = run(capsys, "plan", str(scen), "--sample", "15")
+    assert code == 0, err
+    assert "15 of 15 scenarios match" in out
+
+
+def test_gen_writes_a_map_that_plan_reads(capsys, tmp_path):
+    target = tmp_path / "maze.txt"
+    code, _, err = run(capsys, "gen", "maze", "--size", "15x21", "--seed", "2", "-o", str(target))
+    assert code == 0, err
+    code, out, err = run(capsys, "plan", str(target), "--json")
+    assert code == 0, err
+    assert json.loads(out)["cost"] > 0
+
+
+@pytest.mark.parametrize("kind", ["random", "maze", "rooms"])
+def test_gen_is_deterministic_by_seed(capsys, kind):
+    outputs = {run(capsys, "gen", kind, "--size", "24x24", "--seed", "7")[1] for _ in range(2)}
+    assert len(outputs) == 1
+
+
+@pytest.mark.parametrize("argv", [[], ["plan", "--help"], ["gen", "--help"], ["--help"]])
+def test_help_shows_a_runnable_example(capsys, argv):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    text = out + err
+    assert "qpath" in text and "example" in text
+    assert code in (0, 2)
+
+
+def write(tmp_path, name: str, content: str | bytes):
+    path = tmp_path / name
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content)
+    return str(path)
+
+
+BAD_MAPS = {
+    "ragged-row": ("m.txt", "S...\n...\n...G\n", r"m\.txt:2:.*ragged"),
+    "unknown-character": ("m.txt", "S..\n.x.\n..G\n", r"m\.txt:2:2:.*'x'"),
+    "bad-header": ("m.map", "type octile\nheight ten\nwidth 3\nmap\n...\n", r"m\.map:2:.*height"),
+    "unknown-type": ("m.map", "type hex\nheight 1\nwidth 3\nmap\n...\n", r"m\.map:1:.*type"),
+    "rows-do-not-match-height": (
+        "m.map",
+        "type octile\nheight 3\nwidth 3\nmap\n...\n...\n",
+        r"m\.map:.*3",
+    ),
+    "row-does-not-match-width": (
+        "m.map",
+        "type octile\nheight 2\nwidth 3\nmap\n...\n....\n",
+        r"m\.map:6:.*",
+    ),
+    "size-over-limit": (
+        "m.map",
+        "type octile\nheight 100000\nwidth 3\nmap\n...\n",
+        r"m\.map:2:.*4096",
+    ),
+    "empty-file": ("m.txt", "", r"m\.txt.*empty"),
+    "only-comments": ("m.txt", "; nothing\n\n", r"m\.txt.*"),
+    "binary-file": ("m.txt", b"\x89PNG\r\n\x1a\n\x00\x00\x00", r"m\.txt.*binary"),
+    "bad-json": ("m.json", '{"rows": [', r"m\.json:1:"),
+    "json-wrong-field": (
+        "m.json",
+        '{"format": "qpath-map", "version": 1, "height": 1, "width": 2, "rows": [5]}',
+        r"m\.json.*rows",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_MAPS), ids=list(BAD_MAPS))
+def test_bad_map_file_is_a_one_line_error_with_exit_2(capsys, tmp_path, case):
+    name, content, pattern = BAD_MAPS[case]
+    code, out, err = run(
+        capsys, "plan", write(tmp_path, name, content), "--start", "0", "--goal", "1"
+    )
+    assert code == 2
+    assert out == ""
+    assert len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err
+    assert err.startswith("qpath: error: ")
+    import re
+
+    assert re.search(pattern, err), err
+
+
+def test_missing_file_is_named(capsys, tmp_path):
+    missing = str(tmp_path / "nope.txt")
+    code, _, err = run(capsys, "plan", missing)
+    assert code == 2 and "nope.txt" in err and "no such file" in err
+
+
+def test_directory_is_refused(capsys, tmp_path):
+    code, _, err = run(capsys, "plan", str(tmp_path))
+    assert code == 2 and "is a directory" in err
+
+
+BAD_CELLS = {
+    "start-outside": (["--start", "9,9"], "--start (9, 9) is outside the 8x8 map"),
+    "goal-node-outside": (["--goal", "64"], "--goal node 64 is outside the map"),
+    "malformed-cell": (["--start", "six,two"], "--start 'six,two' is not a cell"),
+    "negative-node": (["--goal", "-3"], "--goal node -3 is outside the map"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CELLS), ids=list(BAD_CELLS))
+def test_bad_cell_option_is_named_with_exit_2(capsys, case):
+    argv, message = BAD_CELLS[case]
+    code, out, err = run(capsys, "plan", PAPER8, *argv)
+    assert code == 2 and out == ""
+    assert message in err, err
+
+
+def test_start_on_a_blocked_cell_is_refused(capsys):
+    code, _, err = run(capsys, "plan", PAPER10, "--start", "22")
+    assert code == 2
+    assert "--start (2, 2) is on a blocked cell" in err
+
+
+def test_map_without_start_asks_for_one(capsys, tmp_path):
+    code, _, err = run(capsys, "plan", write(tmp_path, "m.txt", "...\n..G\n"))
+    assert code == 2 and "--start" in err
+
+
+def test_unreachable_goal_exits_1_with_no_path(capsys, tmp_path):
+    code, out, err = run(capsys, "plan", write(tmp_path, "m.txt", "S.#.\n###.\n...G\n"))
+    assert code == 1 and out == ""
+    assert "no path from (0, 0) (node 0) to (2, 3) (node 11)" in err
+
+
+def test_unknown_option_is_a_usage_error(capsys):
+    code, _, err = run(capsys, "plan", PAPER8, "--metric", "manhattan")
+    assert code == 2 and "invalid choice" in err and "Traceback" not in err
+
+
+def test_bad_size_for_gen(capsys):
+    code, _, err = run(capsys, "gen", "random", "--size", "10by10")
+    assert code == 2 and "10by10" in err
