@@ -1,0 +1,371 @@
+"""Gymnasium environment of a grid map: the robot is a node number, the actions are the 8 moves.
+
+:class:`GridNav` is the user-facing, reference version of the dynamics that the fast learners in
+:mod:`qpath.learn` run as numba kernels over the same arrays (:meth:`qpath.grid.Grid.transitions`).
+It is registered as ``qpath/GridNav-v0``:
+
+>>> import gymnasium
+>>> from qpath.grid import Grid
+>>> from qpath.env import ENV_ID, register_envs
+>>> register_envs()
+>>> env = gymnasium.make(ENV_ID, grid=Grid.empty(3, 3, start=(2, 0), goal=(0, 2)))
+>>> env.reset(seed=0)
+(6, {'cell': (2, 0)})
+>>> observation, reward, terminated, truncated, info = env.step(1)  # NE
+>>> observation, reward, terminated, info["cost"], info["hit_wall"]
+(4, 0.0, False, 1.4142135623730951, False)
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar, Literal
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import ResetNeeded
+
+from .errors import CellError, InputError
+from .grid import HIT_OBSTACLE, HIT_WALL, MOVED, Cell, Grid, Metric, check_metric, move_costs
+
+__all__ = ["ENV_ID", "REWARD_MODELS", "GridNav", "RewardModel", "register_envs"]
+
+#: The id under which :class:`GridNav` is registered with Gymnasium.
+ENV_ID = "qpath/GridNav-v0"
+
+RewardModel = Literal["paper", "cost"]
+REWARD_MODELS: tuple[RewardModel, ...] = ("paper", "cost")
+
+#: Colours of the ``rgb_array`` rendering (RGB, 0..255).
+_COLOURS = {
+    "free": (238, 238, 232),
+    "blocked": (45, 45, 52),
+    "start": (70, 130, 220),
+    "goal": (220, 60, 50),
+    "robot": (40, 170, 60),
+    "line": (200, 200, 194),
+}
+
+
+def register_envs() -> None:
+    """Register ``qpath/GridNav-v0`` with Gymnasium; calling it again does nothing.
+
+    Importing :mod:`qpath.env` already calls it, so ``gymnasium.make("qpath/GridNav-v0", grid=...)``
+    works once :mod:`qpath.env` (or :mod:`qpath`, which imports it) has been imported.
+    """
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="qpath.env:GridNav")
+
+
+class GridNav(gymnasium.Env):
+    """A robot on a grid map learns the shortest collision-free path from start to goal.
+
+    ## Description
+    The map is a :class:`~qpath.grid.Grid` with blocked cells, a start and a goal. The robot moves
+    to one of its 8 neighbours per step. A move off the map is a *wall hit*; a move into a blocked
+    cell, or (when ``corner_cutting`` is off, the default) a diagonal move past a blocked
+    orthogonal neighbour, is an *obstacle hit*. On a hit the robot stays where it is. The
+    dynamics are deterministic and are exactly the arrays of ``grid.transitions(corner_cutting=)``.
+
+    As in the paper (M. A. S. Ahmed, "Optimum short path finder for robot using Q-learning"),
+    the default reward is +1 for reaching the goal and a penalty for each hit.
+
+    ## Action Space
+    ``Discrete(8)``: the moves of :class:`~qpath.grid.Move` in their fixed order, clockwise from
+    north.
+
+    - 0: N, 1: NE, 2: E, 3: SE, 4: S, 5: SW, 6: W, 7: NW
+
+    ## Observation Space
+    ``Discrete(height * width)``: the robot's node number ``row * width + col`` (row 0 at the top),
+    returned as an ``int``. Blocked cells are never observed.
+
+    ## Starting State
+    The grid's start cell. ``reset(options={"start": cell})`` starts elsewhere: ``cell`` is a
+    ``(row, col)`` tuple, a node number or a ``"row,col"`` string, and must be free and not the
+    goal; ``options={"start": "random"}`` draws a free non-goal cell uniformly with the env's
+    seeded ``np_random`` (exploring starts).
+
+    ## Rewards
+    Every step reports the move's cost: ``info["cost"]`` is the metric cost of the move made
+    (``octile``: 1 straight, sqrt 2 diagonal; ``steps``: 1) and 0.0 on a hit, so the costs of an
+    episode add up to the length of the path travelled. ``info["discount"]`` is
+    ``gamma ** duration``, where the duration is the metric cost of the move *attempted*, also on
+    a hit (bumping takes as long as the move tried, which keeps every discount below 1).
+
+    - ``reward="paper"`` (default): +1 on reaching the goal, ``-hit_penalty`` on a hit, 0
+      otherwise. This is a semi-Markov task: a move lasts its cost in time and its reward
+      arrives when it ends. A learner whose target is ``info["discount"] * (reward +
+      max Q(next_state))`` (the goal's ``max Q`` being 0) gets the return ``gamma ** c`` for a
+      path of cost ``c``, so the greatest return is exactly the least path cost. (The usual
+      ``reward + info["discount"] * max Q(next_state)`` counts each reward at the start of its
+      move instead: the return is then ``gamma ** (c - cost of the last move)``, which can
+      prefer a slightly longer path that ends with a diagonal.)
+    - ``reward="cost"``: ``-info["cost"]`` on a move (including the last move onto the goal,
+      after which the episode terminates; there is no bonus at the goal) and ``-hit_penalty`` on
+      a hit. The undiscounted return is minus the path cost (minus the penalties). This model
+      needs ``hit_penalty > 0``, or bumping forever would cost nothing.
+
+    ## Episode End
+    - Termination: the robot reaches the goal.
+    - Truncation: after ``max_episode_steps`` steps, when given to the constructor. With
+      ``gymnasium.make(ENV_ID, grid=..., max_episode_steps=N)`` Gymnasium's ``TimeLimit`` wrapper
+      truncates instead (the env is registered without a limit).
+
+    ## Information
+    ``reset`` returns ``{"cell": (row, col)}``; ``step`` returns ``{"cell": (row, col),
+    "hit_wall": bool, "hit_obstacle": bool, "cost": float, "discount": float}`` (a new dict every
+    call).
+
+    ## Arguments
+    - ``grid``: the map; it must have a start and a goal.
+    - ``metric``: ``"octile"`` (default) or ``"steps"``; the cost of a move.
+    - ``corner_cutting``: allow a diagonal move past a blocked orthogonal neighbour (default
+      ``False``, the Moving AI rule).
+    - ``reward``: ``"paper"`` (default) or ``"cost"``, see Rewards.
+    - ``gamma``: discount factor in (0, 1] from which ``info["discount"]`` is computed.
+    - ``hit_penalty``: penalty (>= 0) of a wall or obstacle hit, reported as ``-hit_penalty``.
+    - ``max_episode_steps``: truncate after this many steps (``None``: never).
+    - ``render_mode``: ``None``, ``"ansi"`` or ``"rgb_array"``.
+
+    ```python
+    import gymnasium, qpath
+    env = gymnasium.make("qpath/GridNav-v0", grid=grid, reward="cost", max_episode_steps=500)
+    ```
+
+    ## Render
+    - ``"ansi"``: the map as text, one row a line: ``#`` blocked, ``.`` free, ``S`` start, ``G``
+      goal, ``R`` the robot (drawn over ``S`` or ``G``).
+    - ``"rgb_array"``: a ``uint8`` image of shape ``(height * p, width * p, 3)`` with ``p`` pixels
+      per cell (:attr:`cell_pixels`, from 1 on large maps up to 24 on small ones): free cells
+      light, blocked dark, start blue, goal red, the robot a green disc.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        grid: Grid,
+        *,
+        metric: Metric = "octile",
+        corner_cutting: bool = False,
+        reward: RewardModel = "paper",
+        gamma: float = 0.9,
+        hit_penalty: float = 1.0,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if not isinstance(grid, Grid):
+            raise InputError(f"grid must be a qpath.grid.Grid, got {type(grid).__name__}")
+        if grid.start is None:
+            raise InputError("the map has no start: give the grid a start cell (S)")
+        if grid.goal is None:
+            raise InputError("the map has no goal: give the grid a goal cell (G)")
+        if grid.start == grid.goal:
+            raise InputError(f"start and goal are the same cell {grid.start}: nothing to learn")
+        if reward not in REWARD_MODELS:
+            raise InputError(
+                f"unknown reward model {reward!r}; choose one of {', '.join(REWARD_MODELS)}"
+            )
+        gamma, hit_penalty = float(gamma), float(hit_penalty)
+        if not 0.0 < gamma <= 1.0:
+            raise InputError(f"gamma must be in (0, 1], got {gamma}")
+        if not (math.isfinite(hit_penalty) and hit_penalty >= 0.0):
+            raise InputError(f"hit_penalty must be a finite number >= 0, got {hit_penalty}")
+        if reward == "cost" and hit_penalty == 0.0:
+            raise InputError(
+                "reward='cost' needs hit_penalty > 0, otherwise bumping forever costs nothing"
+            )
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise InputError(
+                f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InputError(
+                f"unknown render_mode {render_mode!r}; choose one of "
+                f"{', '.join(self.metadata['render_modes'])} or None"
+            )
+
+        self.grid = grid
+        self.metric: Metric = check_metric(metric)
+        self.corner_cutting = bool(corner_cutting)
+        self.reward_model: RewardModel = reward
+        self.gamma = gamma
+        self.hit_penalty = hit_penalty
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+
+        self.transitions = grid.transitions(corner_cutting=self.corner_cutting)
+        self.move_costs = move_costs(self.metric)
+        self.move_costs.flags.writeable = False
+        self._discounts = tuple(float(d) for d in gamma**self.move_costs)
+        self._start_node = grid.node(grid.start)
+        self._goal_node = grid.node(grid.goal)
+
+        self.observation_space = spaces.Discrete(grid.cells)
+        self.action_space = spaces.Discrete(8)
+
+        #: The robot's node number, ``None`` before the first reset.
+        self.state: int | None = None
+        #: Steps taken in the current episode.
+        self.elapsed_steps = 0
+        self._done = False
+        #: Pixels per cell of the ``rgb_array`` rendering.
+        self.cell_pixels = _cell_pixels(grid.shape)
+
+    # --- the gymnasium API -------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[int, dict[str, Any]]:
+        """Put the robot on the start (or ``options["start"]``); see the class docstring."""
+        super().reset(seed=seed)
+        start = None if options is None else options.get("start")
+        if start is None:
+            node = self._start_node
+        elif isinstance(start, str) and start.strip().lower() == "random":
+            node = self._random_start()
+        else:
+            if isinstance(start, (list, np.ndarray)):
+                start = tuple(int(v) for v in np.ravel(start))
+            cell = self.grid.parse_cell(start, what="start")
+            if cell == self.grid.goal:
+                raise CellError(f"start {cell} is the goal: an episode must start elsewhere")
+            node = self.grid.node(cell)
+        self.state = node
+        self.elapsed_steps = 0
+        self._done = False
+        return int(node), {"cell": self.grid.cell(node)}
+
+    def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+        """Make move ``action`` (0..7, N..NW); see the class docstring for reward and info."""
+        if self.state is None or self._done:
+            raise ResetNeeded("call reset() before step() (and again after an episode ends)")
+        move = _check_action(action)
+        state = self.state
+        next_state = int(self.transitions.next_node[state, move])
+        outcome = int(self.transitions.outcome[state, move])
+        moved = outcome == MOVED
+        cost = float(self.move_costs[move]) if moved else 0.0
+        terminated = next_state == self._goal_node
+        if not moved:
+            reward = -self.hit_penalty
+        elif self.reward_model == "paper":
+            reward = 1.0 if terminated else 0.0
+        else:
+            reward = -cost
+
+        self.state = next_state
+        self.elapsed_steps += 1
+        truncated = (
+            not terminated
+            and self.max_episode_steps is not None
+            and self.elapsed_steps >= self.max_episode_steps
+        )
+        self._done = terminated or truncated
+        info = {
+            "cell": self.grid.cell(next_state),
+            "hit_wall": outcome == HIT_WALL,
+            "hit_obstacle": outcome == HIT_OBSTACLE,
+            "cost": cost,
+            "discount": self._discounts[move],
+        }
+        return next_state, float(reward), bool(terminated), bool(truncated), info
+
+    def render(self) -> str | np.ndarray | None:
+        """Draw the map and the robot in ``render_mode`` (``ansi`` text or an ``rgb_array``)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() called without a render_mode; create the env with "
+                f'render_mode="ansi" or "rgb_array", e.g. gymnasium.make("{ENV_ID}", '
+                'grid=grid, render_mode="rgb_array")'
+            )
+            return None
+        robot = None if self.state is None else self.grid.cell(self.state)
+        if self.render_mode == "ansi":
+            return _render_text(self.grid, robot)
+        return _render_rgb(self.grid, robot, self.cell_pixels)
+
+    # --- helpers -----------------------------------------------------------------------------
+    @property
+    def cell(self) -> Cell | None:
+        """The robot's cell ``(row, col)``, ``None`` before the first reset."""
+        return None if self.state is None else self.grid.cell(self.state)
+
+    def _random_start(self) -> int:
+        free = np.flatnonzero(~self.grid.blocked.ravel())
+        free = free[free != self._goal_node]
+        return int(free[self.np_random.integers(free.size)])
+
+
+def _check_action(action: Any) -> int:
+    """The move number of ``action``, or :class:`InputError` if it is not an integer in 0..7."""
+    if isinstance(action, np.ndarray) and action.shape == ():
+        action = action.item()
+    if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
+        raise InputError(f"an action is an integer move 0..7 (N..NW), got {action!r}")
+    if not 0 <= int(action) < 8:
+        raise InputError(f"an action is a move 0..7 (N..NW), got {int(action)}")
+    return int(action)
+
+
+# --- rendering --------------------------------------------------------------------------------
+def _render_text(grid: Grid, robot: Cell | None) -> str:
+    chars = np.where(grid.blocked, "#", ".").astype("<U1")
+    for cell, mark in ((grid.start, "S"), (grid.goal, "G"), (robot, "R")):
+        if cell is not None:
+            chars[cell] = mark
+    return "\n".join("".join(row) for row in chars) + "\n"
+
+
+def _cell_pixels(shape: tuple[int, int]) -> int:
+    """Pixels per cell: the image is about 480 pixels on its long side, 1 to 24 per cell."""
+    return max(1, min(24, 480 // max(shape)))
+
+
+def _render_rgb(grid: Grid, robot: Cell | None, pixels: int) -> np.ndarray:
+    cells = np.empty((*grid.shape, 3), dtype=np.uint8)
+    cells[...] = _COLOURS["free"]
+    cells[grid.blocked] = _COLOURS["blocked"]
+    image = np.repeat(np.repeat(cells, pixels, axis=0), pixels, axis=1)
+    if pixels >= 6:
+        _draw_cell_lines(image, pixels)
+    for cell, name in ((grid.start, "start"), (grid.goal, "goal")):
+        if cell is not None:
+            _fill_cell(image, cell, pixels, _COLOURS[name], inset=pixels // 8)
+    if robot is not None:
+        _draw_disc(image, robot, pixels, _COLOURS["robot"])
+    return image
+
+
+def _draw_cell_lines(image: np.ndarray, pixels: int) -> None:
+    """Thin lines between free cells (blocked cells stay solid)."""
+    free = np.all(image == _COLOURS["free"], axis=-1)
+    line = np.zeros(image.shape[:2], dtype=bool)
+    line[::pixels, :] = True
+    line[:, ::pixels] = True
+    image[line & free] = _COLOURS["line"]
+
+
+def _fill_cell(image: np.ndarray, cell: Cell, pixels: int, colour, *, inset: int = 0) -> None:
+    top, left = cell[0] * pixels + inset, cell[1] * pixels + inset
+    size = pixels - 2 * inset
+    image[top : top + size, left : left + size] = colour
+
+
+def _draw_disc(image: np.ndarray, cell: Cell, pixels: int, colour) -> None:
+    if pixels < 4:
+        _fill_cell(image, cell, pixels, colour)
+        return
+    offsets = np.arange(pixels) - (pixels - 1) / 2
+    inside = offsets[:, None] ** 2 + offsets[None, :] ** 2 <= (0.38 * pixels) ** 2
+    top, left = cell[0] * pixels, cell[1] * pixels
+    block = image[top : top + pixels, left : left + pixels]
+    block[inside] = colour
+
+
+register_envs()
