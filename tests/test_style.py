@@ -24,7 +24,6 @@ def _ruff() -> list[str]:
 
 @pytest.mark.parametrize("args", [["check"], ["format", "--check"]], ids=["lint", "format"])
 def test_ruff_is_clean(args):
-    proc = subprocess.run(
-        [*_ruff(), *args, "src", "tests", "benchmarks"], cwd=ROOT, capture_output=True, text=True
-    )
+    folders = [name for name in ("src", "tests", "benchmarks") if (ROOT / name).is_dir()]
+    proc = subprocess.run([*_ruff(), *args, *folders], cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
