@@ -18,8 +18,12 @@ from .errors import (
 )
 from .grid import METRICS, MOVE_DELTAS, Grid, Move, distance_field, move_costs, parse_cell
 from .plan import PathResult, astar_path, cost_to_goal, path_cost, shortest_path
+from .robot.env import RobotNav
+from .robot.env import register as _register_robot_env
 
 __version__ = "0.1.0"
+
+_register_robot_env()
 
 __all__ = [
     "METRICS",
@@ -34,6 +38,7 @@ __all__ = [
     "PathResult",
     "PolicyError",
     "QpathError",
+    "RobotNav",
     "__version__",
     "astar_path",
     "cost_to_goal",

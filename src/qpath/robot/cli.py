@@ -1,0 +1,575 @@
+"""The ``qpath robot`` sub-commands: train, eval, export, motion (and actions).
+
+:func:`add_robot_parser` adds them to the main parser; every handler is ``(args) -> int`` and
+raises :class:`qpath.errors.InputError` for bad input (the main CLI prints ``qpath: error: ...``
+and exits 2) or :class:`qpath.errors.NoPathError` (exit 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from ..errors import InputError
+from ..grid import Grid
+
+__all__ = ["add_robot_parser"]
+
+ROBOT_EPILOG = """\
+examples:
+  qpath robot train -o paper.bin                       learn the paper's 128-state table
+  qpath robot train --variant sensors -o sensors.bin   the richer table (forward sensors)
+  qpath robot eval paper.bin --size 20x20 --density 0.1 --count 200 --seed 0
+  qpath robot export paper.bin --format c -o firmware/robot.c
+  qpath robot motion examples/paper-10x10.txt
+
+run 'qpath robot ACTION --help' for the options of an action."""
+
+TRAIN_EPILOG = """\
+example:
+  qpath robot train --variant paper --seed 0 -o paper.bin
+  qpath robot train --variant sensors --seed 0 -o sensors.bin --json
+
+The table is learned over a curriculum of generated maps (8x8 empty up to 32x32), quantised to
+int8 and written as a binary table file of at most 2048 bytes. The robot's run-time policy
+(greedy, epsilon or Boltzmann sampling with a 16-bit PRNG) is calibrated on validation maps and
+stored in the file."""
+
+EVAL_EPILOG = """\
+examples:
+  qpath robot eval paper.bin --size 20x20 --density 0.1 --count 200 --seed 0
+  qpath robot eval sensors.bin --size 20x20 --density 0.1 --count 200 --seed 0 --json
+  qpath robot eval paper.bin examples/paper-8x8.txt examples/paper-10x10.txt
+  qpath robot eval paper.bin --runtime greedy           what the deterministic table does
+
+Each run starts on S facing north and fails after 20 x (rows + cols) actions. Generated maps come
+from a seed stream that training never uses."""
+
+EXPORT_EPILOG = """\
+examples:
+  qpath robot export paper.bin --format c -o robot.c    writes robot.c and robot.h
+  qpath robot export paper.bin --format json -o paper.json
+  qpath robot export paper.bin --format bin -o copy.bin  check and copy the binary table
+
+The C export compiles with gcc and with sdcc for an 8051 (89C52):
+  sdcc -mmcs51 --model-small -c robot.c"""
+
+MOTION_EPILOG = """\
+examples:
+  qpath robot motion examples/paper-10x10.txt
+  qpath robot motion examples/paper-8x8.txt --json
+  qpath robot motion examples/paper-10x10.txt --table paper.bin --seed 3
+  qpath robot motion policy.npz --map examples/paper-8x8.txt
+
+defaults: {motor}."""
+
+ACTIONS_EPILOG = """\
+example:
+  qpath robot actions --json"""
+
+
+def _formatter(prog: str) -> argparse.HelpFormatter:
+    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+
+
+def add_robot_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``robot`` command (train / eval / export / motion / actions) to ``subparsers``."""
+    from .motion import DEFAULT_MOTOR
+    from .variants import VARIANTS
+
+    robot = subparsers.add_parser(
+        "robot",
+        help="the paper's compact robot table: train, eval, export, motion",
+        description="Train, evaluate and export the robot's compact egocentric table (the "
+        "paper's 128 states x 6 actions), and plan its stepper motions.",
+        epilog=ROBOT_EPILOG,
+        formatter_class=_formatter,
+    )
+    robot.set_defaults(run=lambda args: _help(robot))
+    sub = robot.add_subparsers(dest="robot_command", metavar="ACTION", parser_class=type(robot))
+
+    p = sub.add_parser(
+        "train",
+        help="learn a table over generated maps",
+        description="Learn the robot table over a curriculum of generated maps and write it.",
+        epilog=TRAIN_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument("--variant", default="paper", choices=list(VARIANTS), help="state variant")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--curriculum",
+        choices=["default", "quick"],
+        default="default",
+        help="the training maps: default, or quick (a few seconds, for tests)",
+    )
+    p.add_argument("--int16", action="store_true", help="store int16 values (default int8)")
+    p.add_argument("-o", "--output", required=True, metavar="TABLE", help="table file to write")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=_cmd_train)
+
+    p = sub.add_parser(
+        "eval",
+        help="success, path length and collisions on unseen maps",
+        description="Run a table on maps it has never seen and compare with the referee.",
+        epilog=EVAL_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument("table", metavar="TABLE", help="robot table file (.bin)")
+    p.add_argument("maps", metavar="MAPS", nargs="*", help="map files (default: generated maps)")
+    p.add_argument("--size", default="20x20", metavar="HxW", help="generated maps (20x20)")
+    p.add_argument("--density", type=float, default=0.1, help="obstacle density (0.1)")
+    p.add_argument("--count", type=int, default=200, help="number of generated maps (200)")
+    p.add_argument("--seed", type=int, default=0, help="seed of maps and PRNG runs (0)")
+    _add_runtime_option(p)
+    p.add_argument("--corner-cutting", action="store_true", help="allow corner cutting")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=_cmd_eval)
+
+    p = sub.add_parser(
+        "export",
+        help="write the table as binary, C (8051) or JSON",
+        description="Check a table file and write it as binary, as C (header + source for an "
+        "8051) or as JSON (for the web page).",
+        epilog=EXPORT_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument("table", metavar="TABLE", help="robot table file (.bin)")
+    p.add_argument("--format", required=True, choices=["bin", "c", "json"], help="output format")
+    p.add_argument("-o", "--output", required=True, metavar="PATH", help="file to write")
+    _add_runtime_option(p)
+    _add_motion_options(p)
+    p.set_defaults(run=_cmd_export)
+
+    p = sub.add_parser(
+        "motion",
+        help="stepper commands, step counts and navigation time of a path",
+        description="Turn a path into robot commands (rotate k x 45 degrees, advance 1 or sqrt 2 "
+        "cells), step counts per wheel and trapezoid timing; print the navigation time. The "
+        "path is the referee's optimal path of MAP, the greedy path of a POLICY (.npz, with "
+        "--map), or a robot TABLE's run on MAP (--table).",
+        epilog=MOTION_EPILOG.format(motor=DEFAULT_MOTOR),
+        formatter_class=_formatter,
+    )
+    p.add_argument("source", metavar="MAP|POLICY", help="map file, or a .npz policy file")
+    p.add_argument("--map", metavar="MAP", help="the map of a POLICY file")
+    p.add_argument("--table", metavar="TABLE", help="drive with this robot table on MAP")
+    p.add_argument("--seed", type=int, default=0, help="PRNG seed of a --table run (0: table's)")
+    p.add_argument("--start", metavar="CELL", help="start cell (default: the map's S)")
+    p.add_argument("--goal", metavar="CELL", help="goal cell (default: the map's G)")
+    p.add_argument("--heading", default="N", help="initial heading, N..NW or 0..7 (N)")
+    p.add_argument("--corner-cutting", action="store_true", help="allow corner cutting")
+    p.add_argument("--no-merge", action="store_true", help="one advance command per move")
+    _add_motion_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=_cmd_motion)
+
+    p = sub.add_parser(
+        "actions",
+        help="the action table shared by Python, C and the web page",
+        description="Print the robot's action table (what each action does to heading and cell).",
+        epilog=ACTIONS_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=_cmd_actions)
+    return robot
+
+
+def _help(parser: argparse.ArgumentParser) -> int:
+    parser.print_help()
+    return 2
+
+
+def _add_runtime_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--runtime",
+        metavar="MODE[:VALUE]",
+        help="override the table's run-time policy: greedy, epsilon:P, boltzmann:T",
+    )
+
+
+def _add_motion_options(p: argparse.ArgumentParser) -> None:
+    from .motion import MotionConfig
+
+    d = MotionConfig()
+    g = p.add_argument_group("robot geometry and motors (defaults: 28BYJ-48 class stepper)")
+    g.add_argument("--cell-size", type=float, default=d.cell_size, metavar="M",
+                   help=f"grid cell side in metres ({d.cell_size})")  # fmt: skip
+    g.add_argument("--wheel-diameter", type=float, default=d.wheel_diameter, metavar="M",
+                   help=f"wheel diameter in metres ({d.wheel_diameter})")  # fmt: skip
+    g.add_argument("--wheel-base", type=float, default=d.wheel_base, metavar="M",
+                   help=f"distance between the wheels in metres ({d.wheel_base})")  # fmt: skip
+    g.add_argument("--steps-per-rev", type=int, default=d.steps_per_rev, metavar="N",
+                   help=f"motor steps per wheel turn ({d.steps_per_rev}, half-steps)")  # fmt: skip
+    g.add_argument("--max-step-rate", type=float, default=d.max_step_rate, metavar="HZ",
+                   help=f"top step rate in steps/s ({d.max_step_rate:g})")  # fmt: skip
+    g.add_argument("--accel", type=float, default=d.accel, metavar="STEPS_PER_S2",
+                   help=f"acceleration in steps/s^2 ({d.accel:g})")  # fmt: skip
+
+
+def _motion_config(args: argparse.Namespace):
+    from .motion import MotionConfig
+
+    return MotionConfig(
+        cell_size=args.cell_size,
+        wheel_diameter=args.wheel_diameter,
+        wheel_base=args.wheel_base,
+        steps_per_rev=args.steps_per_rev,
+        max_step_rate=args.max_step_rate,
+        accel=args.accel,
+    )
+
+
+def _runtime(text: str | None, table):
+    from .policy import RuntimePolicy
+
+    if text is None:
+        return table.policy
+    mode, _, value = text.partition(":")
+    mode = mode.strip().lower()
+    if mode == "greedy":
+        if value:
+            raise InputError("--runtime greedy takes no value")
+        return RuntimePolicy("greedy", 0.0)
+    if mode not in ("epsilon", "boltzmann"):
+        raise InputError(f"--runtime {text!r}: give greedy, epsilon:P or boltzmann:T")
+    if not value:
+        raise InputError(
+            f"--runtime {mode} needs a value, like {mode}:{0.2 if mode == 'epsilon' else 16}"
+        )
+    try:
+        number = float(value)
+    except ValueError:
+        raise InputError(f"--runtime {text!r}: {value!r} is not a number") from None
+    return RuntimePolicy(mode, number)  # type: ignore[arg-type]
+
+
+def _print_json(obj: object) -> None:
+    print(json.dumps(obj, allow_nan=False, default=_json_default))
+
+
+def _json_default(value):
+    import numpy as np
+
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _finite(x: float) -> float | None:
+    return x if isinstance(x, (int, float)) and math.isfinite(x) else None
+
+
+# --- train ---------------------------------------------------------------------------------------
+def _cmd_train(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from .table import write_table
+    from .train import DEFAULT_CURRICULUM, QUICK_CURRICULUM, default_config, train_table
+
+    config = default_config(args.variant)
+    if args.int16:
+        config = replace(config, value_bytes=2)
+    curriculum = QUICK_CURRICULUM if args.curriculum == "quick" else DEFAULT_CURRICULUM
+    _check_writable(args.output)
+    result = train_table(args.variant, seed=args.seed, curriculum=curriculum, config=config)
+    size = write_table(result.table, args.output)
+    table = result.table
+    if args.json:
+        _print_json(
+            {
+                "table": args.output,
+                "bytes": size,
+                "variant": table.variant.name,
+                "states": table.variant.n_states,
+                "seed": args.seed,
+                "curriculum": args.curriculum,
+                "runtime": table.policy.to_json(),
+                "scale": table.scale,
+                "seconds": result.seconds,
+                "stages": result.stages,
+                "calibration": [
+                    {k: _finite(v) if isinstance(v, float) else v for k, v in row.items()}
+                    for row in result.calibration
+                ],
+                "config": config.to_json(),
+            }
+        )
+        return 0
+    print(
+        f"variant {table.variant.name}: {table.variant.n_states} states x 6 actions, "
+        f"trained in {result.seconds:.1f} s over {len(result.stages)} curriculum stages"
+    )
+    for s in result.stages:
+        print(
+            f"  {s['size']:>3}x{s['size']:<3} density {s['density']:<5} {s['maps']:>4} maps "
+            f"{s['episodes']:>7} episodes  reached {s['successes'] / s['episodes']:6.1%}"
+        )
+    print("run-time policy, calibrated on validation maps (success, mean length ratio):")
+    for row in result.calibration:
+        mark = "  <- chosen" if row["chosen"] else ""
+        ratio = row["mean_length_ratio"]
+        shown = f"{ratio:6.2f}" if math.isfinite(ratio) else "     -"
+        print(f"  {row['mode']:<9} {row['value']:>5g}  {row['success_rate']:6.1%}  {shown}{mark}")
+    print(f"wrote {args.output} ({size} bytes, {table.policy.describe()})")
+    return 0
+
+
+def _check_writable(path: str) -> None:
+    folder = Path(path).parent
+    if not folder.is_dir():
+        raise InputError(f"cannot write {path}: folder {folder} does not exist")
+    if Path(path).is_dir():
+        raise InputError(f"cannot write {path}: it is a folder")
+
+
+# --- eval ----------------------------------------------------------------------------------------
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from ..mapio import parse_size, read_map
+    from .evaluate import eval_maps, evaluate, summarise
+    from .table import read_table
+
+    table = read_table(args.table)
+    runtime = _runtime(args.runtime, table)
+    if args.maps:
+        grids: list[Grid] = []
+        for path in args.maps:
+            grid = read_map(path)
+            if grid.start is None or grid.goal is None:
+                raise InputError(f"{path}: the map needs a start (S) and a goal (G)")
+            grids.append(grid)
+        source = {"files": list(args.maps)}
+    else:
+        height, width = parse_size(args.size)
+        if not 0.0 <= args.density < 1.0:
+            raise InputError(f"--density must be in [0, 1), got {args.density}")
+        grids = eval_maps(height, width, density=args.density, count=args.count, seed=args.seed)
+        source = {"size": f"{height}x{width}", "density": args.density, "count": args.count}
+    records = evaluate(
+        table.values, table.variant, runtime, grids, seed=args.seed,
+        corner_cutting=args.corner_cutting,
+    )  # fmt: skip
+    summary = summarise(records)
+    if args.json:
+        out = {
+            "table": args.table,
+            "variant": table.variant.name,
+            "states": table.variant.n_states,
+            "runtime": runtime.to_json(),
+            "seed": args.seed,
+            **source,
+            **{k: _finite(v) if isinstance(v, float) else v for k, v in summary.items()},
+            "max_steps": "20 x (rows + cols)",
+        }
+        if args.maps:
+            out["runs"] = [
+                {
+                    "map": path,
+                    "reached": r.reached,
+                    "steps": r.steps,
+                    "length": r.length,
+                    "optimal": r.optimal,
+                    "collisions": r.wall_hits + r.obstacle_hits,
+                }
+                for path, r in zip(args.maps, records, strict=True)
+            ]
+        _print_json(out)
+        return 0
+    where = f"{len(grids)} map files"
+    if not args.maps:
+        where = f"{args.count} unseen {source['size']} maps at density {args.density}"
+        where += f", seed {args.seed}"
+    print(f"table {args.table}: variant {table.variant.name}, run-time {runtime.describe()}")
+    print(f"on {where}:")
+    rate, reached, maps = summary["success_rate"], summary["reached"], summary["maps"]
+    print(f"  success rate       {rate:.1%} ({reached} of {maps})")
+    if summary["reached"]:
+        print(
+            f"  length / optimal   mean {summary['mean_length_ratio']:.3f}, "
+            f"median {summary['median_length_ratio']:.3f} (successful runs)"
+        )
+    print(
+        f"  collisions         {summary['collisions']} ({summary['collisions_per_map']:.1f} per "
+        f"map: {summary['wall_hits']} wall, {summary['obstacle_hits']} obstacle)"
+    )
+    print(
+        f"  mean actions       {summary['mean_steps']:.1f} (a run fails after 20 x (rows + cols))"
+    )
+    return 0
+
+
+# --- export --------------------------------------------------------------------------------------
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .export import export_c, export_json
+    from .table import read_table, write_table
+
+    table = read_table(args.table)
+    if args.runtime is not None:
+        table = table.with_policy(_runtime(args.runtime, table))
+    motion = _motion_config(args)
+    _check_writable(args.output)
+    if args.format == "bin":
+        size = write_table(table, args.output)
+        print(f"wrote {args.output} ({size} bytes)", file=sys.stderr)
+    elif args.format == "json":
+        export_json(table, args.output, motion=motion)
+        print(f"wrote {args.output}", file=sys.stderr)
+    else:
+        c_path, h_path = export_c(table, args.output, motion=motion)
+        print(f"wrote {c_path} and {h_path}", file=sys.stderr)
+    return 0
+
+
+# --- motion --------------------------------------------------------------------------------------
+def _heading(text: str) -> int:
+    from .actions import HEADING_NAMES
+
+    value = str(text).strip().upper()
+    if value in HEADING_NAMES:
+        return HEADING_NAMES.index(value)
+    if value.isdigit() and 0 <= int(value) < 8:
+        return int(value)
+    raise InputError(f"--heading {text!r}: give N, NE, E, SE, S, SW, W, NW or 0..7")
+
+
+def _endpoints(grid: Grid, args: argparse.Namespace) -> Grid:
+    start = grid.parse_cell(args.start, what="--start") if args.start else grid.start
+    goal = grid.parse_cell(args.goal, what="--goal") if args.goal else grid.goal
+    if start is None:
+        raise InputError("no start: the map has no S; give --start CELL")
+    if goal is None:
+        raise InputError("no goal: the map has no G; give --goal CELL")
+    return grid.replace(start=start, goal=goal)
+
+
+def _cmd_motion(args: argparse.Namespace) -> int:
+    from ..mapio import read_map
+    from ..plan import shortest_path
+    from .motion import plan_moves, plan_path
+
+    config = _motion_config(args)
+    heading = _heading(args.heading)
+    merge = not args.no_merge
+    extra: dict = {}
+    if args.source.endswith(".npz"):
+        if args.table:
+            raise InputError("--table drives on a MAP, not on a POLICY file")
+        if not args.map:
+            raise InputError("a POLICY file needs its map: give --map MAP")
+        grid = _endpoints(read_map(args.map), args)
+        path = _policy_path(args.source, grid)
+        plan = plan_path(path, heading=heading, config=config, merge=merge)
+        what = f"greedy path of policy {args.source}"
+    else:
+        if args.map:
+            raise InputError("--map is for a POLICY (.npz) file; MAP is the first argument here")
+        grid = _endpoints(read_map(args.source), args)
+        if args.table:
+            path, moves, extra = _table_run(args, grid, heading)
+            plan = plan_moves(moves, heading=heading, config=config, merge=merge)
+            what = f"run of robot table {args.table}"
+        else:
+            result = shortest_path(grid, metric="octile", corner_cutting=args.corner_cutting)
+            path = result.path
+            plan = plan_path(path, heading=heading, config=config, merge=merge)
+            what = "referee's optimal path"
+    if args.json:
+        _print_json(
+            {
+                "source": args.source,
+                "path_kind": what,
+                "path": [[int(r), int(c)] for r, c in path],
+                **extra,
+                **plan.to_json(),
+            }
+        )
+        return 0
+    print(f"{what}: {len(path) - 1} moves from {path[0]} to {path[-1]}")
+    for key, value in extra.items():
+        print(f"  {key.replace('_', ' ')}: {value}")
+    for i, command in enumerate(plan.commands, 1):
+        print(f"{i:4d}  {command.describe(config)}")
+    print(
+        f"navigation time {plan.seconds:.3f} s (firmware replay {plan.firmware_seconds:.3f} s); "
+        f"{plan.left_steps} left and {plan.right_steps} right steps"
+    )
+    return 0
+
+
+def _policy_path(path: str, grid: Grid):
+    """The greedy path of a ``qpath solve --save`` policy file on its map."""
+    from ..policy import load_policy
+
+    policy = load_policy(path, grid=grid)
+    result = policy.greedy_path(grid)
+    if not result.reached_goal:
+        raise InputError(f"{path}: the policy's greedy path does not reach the goal")
+    return result.path
+
+
+def _table_run(args: argparse.Namespace, grid: Grid, heading: int):
+    import numpy as np
+
+    from . import kernels
+    from .actions import ACTION_DRIVE, ACTION_TURN
+    from .evaluate import STEP_FACTOR
+    from .table import read_table
+
+    table = read_table(args.table)
+    variant = table.variant
+    policy = table.policy
+    max_steps = STEP_FACTOR * (grid.height + grid.width)
+    trace = np.zeros((max_steps + 1, 4), dtype=np.int64)
+    seed = args.seed or table.seed
+    if not 0 < seed <= 0xFFFF:
+        raise InputError(f"--seed must be in 1..65535 for a table run, got {seed}")
+    reached, steps, length, walls, obstacles, _ = kernels.run_table(
+        grid.blocked, grid.start[0], grid.start[1], grid.goal[0], grid.goal[1], heading,
+        np.ascontiguousarray(table.values, dtype=np.int64), variant.codes, variant.sizes,
+        policy.mode_code, policy.param, policy.lut, seed, max_steps, args.corner_cutting, trace,
+    )  # fmt: skip
+    rows = trace[: steps + 1]
+    path = [(int(rows[0, 0]), int(rows[0, 1]))]
+    moves = []
+    for k in range(steps):
+        action = int(rows[k, 3])
+        moved = (int(rows[k + 1, 0]), int(rows[k + 1, 1])) != (int(rows[k, 0]), int(rows[k, 1]))
+        moves.append((int(ACTION_TURN[action]), int(ACTION_DRIVE[action]) if moved else 0))
+        if moved:
+            path.append((int(rows[k + 1, 0]), int(rows[k + 1, 1])))
+    extra = {
+        "reached_goal": bool(reached),
+        "actions": int(steps),
+        "length_cells": float(length),
+        "collisions": int(walls + obstacles),
+        "runtime": policy.describe(),
+    }
+    return path, moves, extra
+
+
+# --- actions -------------------------------------------------------------------------------------
+def _cmd_actions(args: argparse.Namespace) -> int:
+    from .actions import action_table_json
+
+    data = action_table_json()
+    if args.json:
+        _print_json(data)
+        return 0
+    print("code  name         turn  drive  move direction (h = heading before)   what it does")
+    for row in data["actions"]:
+        offset = row["direction_offset"]
+        print(
+            f"{row['code']:>4}  {row['name']:<12} {row['turn_degrees']:>+4}  {row['drive']:>+5}  "
+            f"h + {offset} (mod 8){'':<22}{row['label']}"
+        )
+    print("headings: " + ", ".join(f"{h['code']} {h['name']}" for h in data["headings"]))
+    print("bearings: " + ", ".join(f"{b['code']} {b['name']}" for b in data["bearings"]))
+    for key, text in data["rules"].items():
+        print(f"{key}: {text}")
+    return 0
