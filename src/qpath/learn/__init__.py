@@ -1,0 +1,42 @@
+"""Learning the shortest path: tabular Q-learning and a model-based learner, in numba kernels.
+
+Learners (:data:`LEARNERS`, names used by the CLI):
+
+* ``q`` — the paper's one-step Q-learning (eq. 2) with Boltzmann exploration (eq. 4);
+* ``q-replay`` — the same plus backward replay of each finished episode (Lin 1992);
+* ``dyna`` (the default, :data:`DEFAULT_LEARNER`) — Dyna-Q with D* Lite-style prioritized
+  sweeping on the model learned from its own transitions.
+
+Each learner sees the map only through a :class:`World` (size, start, goal, move costs, and the
+dynamics behind :func:`env_step`). Training stops when the greedy path is *proven* optimal from
+what the learner has seen (no referee involved), or at a limit.
+
+>>> from qpath.grid import Grid
+>>> result = train(Grid.empty(8, 8, start=(6, 2), goal=(0, 6)), metric="steps")
+>>> result.stop_reason, result.cost, result.nodes[0], result.nodes[-1]
+('converged', 6.0, 50, 6)
+"""
+
+from .explore import EXPLORATIONS, Schedule
+from .result import STOP_REASONS, GreedyPath, TrainingResult, greedy_path
+from .train import DEFAULT_LEARNER, INITS, LEARNERS, LearnerSpec, initial_q, train, train_world
+from .world import World, env_step, free_space_distance
+
+__all__ = [
+    "DEFAULT_LEARNER",
+    "EXPLORATIONS",
+    "INITS",
+    "LEARNERS",
+    "STOP_REASONS",
+    "GreedyPath",
+    "LearnerSpec",
+    "Schedule",
+    "TrainingResult",
+    "World",
+    "env_step",
+    "free_space_distance",
+    "greedy_path",
+    "initial_q",
+    "train",
+    "train_world",
+]

@@ -1,0 +1,573 @@
+"""Training: the learner registry, settings, and the chunked loop around the numba kernels.
+
+Whole episodes run inside numba kernels; Python only loops over chunks of episodes (for the time
+limit, the progress callback and per-episode timing: each chunk is timed and its time spread
+over its episodes by env steps). :func:`train` builds the :class:`World` from the map and hands
+only the world to the learner.
+
+Rewards (``q``, ``q-replay``)
+    ``-hit_penalty`` (default 1, the paper's "negative reward" for a wall or obstacle hit) for a
+    bump, ``gamma ** (c - 1)`` for the move of cost ``c`` that reaches the goal, 0 otherwise; a
+    move is discounted by ``gamma ** c`` (semi-Markov: a diagonal takes sqrt 2 time units).
+    Then ``Q*(s, a) = gamma ** (c_a + d(s') - 1)``, so the greedy policy of ``Q*`` follows a
+    shortest path in either metric; under ``steps`` (every ``c = 1``) this is exactly the
+    paper's scheme: reward 1 at the goal, discount ``gamma``. Defaults: the paper's
+    ``alpha = 0.99``, ``gamma = 0.9``, Boltzmann exploration; the init defaults to ``heuristic``
+    (optimistic), ``init='random'`` / ``'zero'`` give the paper's own setting.
+
+Stop rule: training stops only on a *proof* that the greedy path is optimal, built from what the
+learner has seen (the referee is never consulted). The greedy path (first best move) is followed
+from the start over transitions the learner has actually made; it must reach the goal, and
+
+* ``heuristic`` init: its realised discounted return must equal ``max_a Q(start, a)`` (relative
+  tolerance 1e-9). An optimistic table stays an upper bound of ``Q*`` under the updates in a
+  deterministic world, for any ``alpha``, so equality proves optimality;
+* ``zero`` / ``random`` init (no such bound): its cost must equal the A* cost from the start in
+  the learner's *optimistic model* (tried moves as seen, untried ones landing where they would in
+  free space, cells proven blocked by a bump excluded) - a lower bound of the optimal cost. This
+  replaces the "path unchanged for K episodes" rule, which can stop on a non-optimal path;
+* ``dyna``: the greedy path's cost must equal ``V(start)`` in the same optimistic model.
+
+Otherwise training runs to ``max_episodes``, ``max_env_steps`` or ``time_limit``; ``dyna`` also
+stops when its model proves the goal unreachable (``stop_reason='unreachable'``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..grid import Grid
+from . import dstar, kernels
+from .explore import EXPLORATION_CODE, Schedule, new_rng
+from .result import TrainingResult, greedy_path
+from .world import World, free_space_distance
+
+__all__ = ["DEFAULT_LEARNER", "INITS", "LEARNERS", "LearnerSpec", "train", "train_world"]
+
+INITS = ("heuristic", "zero", "random")
+#: ``q-replay`` replays at most the last this many steps of an episode (bounded memory).
+REPLAY_CAPACITY = 1 << 20
+#: Scale of the ``random`` init: uniform in [0, RANDOM_INIT_SCALE) ("small random values").
+RANDOM_INIT_SCALE = 0.01
+
+#: Exploration schedules by init. An optimistic (heuristic) table explores by itself, so it
+#: needs little noise; zero / random tables rely on the noise to find the goal at all.
+_TEMPERATURE = {
+    "heuristic": Schedule(0.01, 0.9, 0.0),
+    "zero": Schedule(1.0, 0.95, 0.5),
+    "random": Schedule(1.0, 0.95, 0.5),
+}
+_EPSILON = {
+    "heuristic": Schedule(0.05, 0.9, 0.0),
+    "zero": Schedule(1.0, 0.95, 0.2),
+    "random": Schedule(1.0, 0.95, 0.2),
+}
+_Q_SETTINGS = ("exploration", "alpha", "gamma", "temperature", "epsilon", "init", "hit_penalty")
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """A registered learner: its name (used by the CLI), a one-line summary and its defaults."""
+
+    name: str
+    summary: str
+    kind: str  # "q" or "dyna"
+    replay: bool = False
+    explorations: tuple[str, ...] = ("boltzmann", "epsilon", "greedy")
+    defaults: dict = field(default_factory=dict)
+
+
+_Q_DEFAULTS = {
+    "exploration": "boltzmann",
+    "alpha": 0.99,
+    "gamma": 0.9,
+    "init": "heuristic",
+    "hit_penalty": 1.0,
+    "max_episodes": 100_000,
+    "max_env_steps": 100_000_000,
+}
+
+LEARNERS: dict[str, LearnerSpec] = {
+    "q": LearnerSpec(
+        "q",
+        "the paper's one-step Q-learning (eq. 2) with Boltzmann exploration (eq. 4)",
+        "q",
+        defaults=dict(_Q_DEFAULTS),
+    ),
+    "q-replay": LearnerSpec(
+        "q-replay",
+        "Q-learning plus backward replay of each finished episode (Lin 1992)",
+        "q",
+        replay=True,
+        defaults=dict(_Q_DEFAULTS),
+    ),
+    "dyna": LearnerSpec(
+        "dyna",
+        "Dyna-Q with D* Lite-style prioritized sweeping on the learned (optimistic) model",
+        "dyna",
+        explorations=("greedy",),
+        defaults={"exploration": "greedy", "max_episodes": 10_000, "max_env_steps": 100_000_000},
+    ),
+}
+DEFAULT_LEARNER = "dyna"
+
+ProgressFn = Callable[[int, int, float], object]
+
+
+def train(
+    grid: Grid,
+    *,
+    learner: str = DEFAULT_LEARNER,
+    metric: str = "octile",
+    corner_cutting: bool = False,
+    start=None,
+    goal=None,
+    exploration: str | None = None,
+    alpha: float | None = None,
+    gamma: float | None = None,
+    temperature=None,
+    epsilon=None,
+    init: str | None = None,
+    hit_penalty: float | None = None,
+    seed: int = 0,
+    max_episodes: int | None = None,
+    max_env_steps: int | None = None,
+    time_limit: float | None = None,
+    max_episode_steps: int | None = None,
+    progress: ProgressFn | None = None,
+) -> TrainingResult:
+    """Learn the shortest path from ``start`` to ``goal`` on ``grid`` (default: the grid's own).
+
+    ``None`` means the learner's default (see :data:`LEARNERS`). ``temperature`` / ``epsilon``
+    are a number (the start value) or a ``(start, decay per episode, floor)`` triple. Training
+    stops when the greedy path is proven optimal (``stop_reason='converged'``), or at
+    ``max_episodes``, ``max_env_steps`` or ``time_limit`` seconds; ``progress(episodes_done,
+    env_steps, seconds)`` is called between chunks of episodes. Every value is checked; a bad one
+    raises :class:`~qpath.errors.InputError` naming the parameter.
+
+    >>> from qpath.grid import Grid
+    >>> r = train(Grid.empty(8, 8, start=(6, 2), goal=(0, 6)), learner="q", seed=1)
+    >>> r.converged, r.nodes[0], r.nodes[-1], round(r.cost, 3)
+    (True, 50, 6, 7.657)
+    """
+    if not isinstance(grid, Grid):
+        raise InputError(f"grid must be a qpath Grid, got {type(grid).__name__}")
+    if not isinstance(corner_cutting, (bool, np.bool_)):
+        raise InputError(f"corner_cutting must be True or False, got {corner_cutting!r}")
+    world = World.from_grid(grid, metric, bool(corner_cutting), start=start, goal=goal)
+    return train_world(
+        world,
+        learner=learner,
+        exploration=exploration,
+        alpha=alpha,
+        gamma=gamma,
+        temperature=temperature,
+        epsilon=epsilon,
+        init=init,
+        hit_penalty=hit_penalty,
+        seed=seed,
+        max_episodes=max_episodes,
+        max_env_steps=max_env_steps,
+        time_limit=time_limit,
+        max_episode_steps=max_episode_steps,
+        progress=progress,
+    )
+
+
+def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> TrainingResult:
+    """:func:`train` on a prepared :class:`World` (same options except the map-related ones)."""
+    if not isinstance(world, World):
+        raise InputError(f"world must be a World, got {type(world).__name__}")
+    world.check()
+    if not isinstance(learner, str) or learner not in LEARNERS:
+        raise InputError(f"unknown learner {learner!r}; choose one of {', '.join(LEARNERS)}")
+    spec = LEARNERS[learner]
+    progress = options.pop("progress", None)
+    if progress is not None and not callable(progress):
+        raise InputError("progress must be a callable progress(episodes, env_steps, seconds)")
+    settings = _resolve(spec, world, options)
+    if world.start == world.goal:
+        return _trivial_result(spec, world, settings)
+    if spec.kind == "q":
+        return _run_q(spec, world, settings, progress)
+    return _run_dyna(spec, world, settings, progress)
+
+
+# --- settings ------------------------------------------------------------------------------------
+def _number(value, name: str, *, low: float, high: float, low_open: bool, high_open: bool) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    value = float(value)
+    ok = math.isfinite(value) and (value > low if low_open else value >= low)
+    ok = ok and (value < high if high_open else value <= high)
+    if not ok:
+        left = "(" if low_open else "["
+        right = ")" if high_open else "]"
+        raise InputError(f"{name} must be in {left}{low:g}, {high:g}{right}, got {value!r}")
+    return value
+
+
+def _count(value, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InputError(f"{name} must be a positive whole number, got {value!r}")
+    return int(value)
+
+
+def _resolve(spec: LearnerSpec, world: World, options: dict) -> dict:
+    unknown = (
+        set(options)
+        - {*_Q_SETTINGS, "seed", "max_episodes", "max_env_steps"}
+        - {
+            "time_limit",
+            "max_episode_steps",
+        }
+    )
+    if unknown:
+        raise InputError(f"unknown training option(s): {', '.join(sorted(unknown))}")
+    d = spec.defaults
+    out: dict = {"learner": spec.name, "metric": world.metric}
+    out["corner_cutting"] = bool(world.corner_cutting)
+    out["start"] = list(world.cell(world.start))
+    out["goal"] = list(world.cell(world.goal))
+    exploration = options.get("exploration")
+    exploration = d["exploration"] if exploration is None else exploration
+    if exploration not in spec.explorations:
+        if spec.kind == "dyna":
+            raise InputError(
+                f"exploration {exploration!r} does not apply to learner 'dyna': it explores by "
+                "optimism (untried moves assumed free) and acts greedily; leave exploration unset"
+            )
+        raise InputError(
+            f"unknown exploration {exploration!r}; choose one of {', '.join(spec.explorations)}"
+        )
+    out["exploration"] = exploration
+    if spec.kind == "dyna":
+        given = [k for k in _Q_SETTINGS if k != "exploration" and options.get(k) is not None]
+        if given:
+            raise InputError(
+                f"{', '.join(given)} do(es) not apply to learner 'dyna' (it plans with "
+                "undiscounted costs on its learned model)"
+            )
+    else:
+        alpha = options.get("alpha")
+        gamma = options.get("gamma")
+        penalty = options.get("hit_penalty")
+        init = options.get("init")
+        out["alpha"] = _number(
+            d["alpha"] if alpha is None else alpha,
+            "alpha",
+            low=0,
+            high=1,
+            low_open=True,
+            high_open=False,
+        )
+        out["gamma"] = _number(
+            d["gamma"] if gamma is None else gamma,
+            "gamma",
+            low=0,
+            high=1,
+            low_open=True,
+            high_open=True,
+        )
+        out["hit_penalty"] = _number(
+            d["hit_penalty"] if penalty is None else penalty,
+            "hit_penalty",
+            low=0,
+            high=1e6,
+            low_open=False,
+            high_open=False,
+        )
+        init = d["init"] if init is None else init
+        if init not in INITS:
+            raise InputError(f"unknown init {init!r}; choose one of {', '.join(INITS)}")
+        out["init"] = init
+        temperature = options.get("temperature")
+        epsilon = options.get("epsilon")
+        if temperature is not None and exploration != "boltzmann":
+            raise InputError("temperature applies only to exploration='boltzmann'")
+        if epsilon is not None and exploration != "epsilon":
+            raise InputError("epsilon applies only to exploration='epsilon'")
+        out["temperature"] = None
+        out["epsilon"] = None
+        if exploration == "boltzmann":
+            out["temperature"] = Schedule.parse(
+                temperature, "temperature", _TEMPERATURE[init]
+            ).to_json()
+        elif exploration == "epsilon":
+            out["epsilon"] = Schedule.parse(epsilon, "epsilon", _EPSILON[init], upper=1.0).to_json()
+    seed = options.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
+        raise InputError(f"seed must be a whole number in 0 .. 2**64-1, got {seed!r}")
+    out["seed"] = int(seed)
+    for name in ("max_episodes", "max_env_steps"):
+        value = options.get(name)
+        out[name] = _count(d[name] if value is None else value, name)
+    steps = options.get("max_episode_steps")
+    if steps is None:
+        # a Q learner's episode may wander (100 steps a cell, capped); dyna's robot walks
+        # at most a few times the map before its model proves the goal or its absence
+        if spec.kind == "q":
+            steps = min(100 * world.cells + 1000, 10_000_000)
+        else:
+            steps = 20 * world.cells + 1000
+    out["max_episode_steps"] = _count(steps, "max_episode_steps")
+    limit = options.get("time_limit")
+    if limit is not None:
+        limit = _number(limit, "time_limit", low=0, high=1e9, low_open=True, high_open=False)
+    out["time_limit"] = limit
+    return out
+
+
+# --- the chunked loop ---------------------------------------------------------------------------
+_TARGET_CHUNK_SECONDS = 0.02
+_MAX_CHUNK = 1 << 20
+
+
+class _History:
+    def __init__(self) -> None:
+        self.returns: list[np.ndarray] = []
+        self.lengths: list[np.ndarray] = []
+        self.hits: list[np.ndarray] = []
+        self.seconds: list[np.ndarray] = []
+
+    def add(self, returns, lengths, hits, t_start: float, t_end: float) -> None:
+        self.returns.append(returns)
+        self.lengths.append(lengths)
+        self.hits.append(hits)
+        total = float(lengths.sum())
+        share = np.cumsum(lengths) / total if total > 0 else np.linspace(1, 1, len(lengths))
+        self.seconds.append(t_start + (t_end - t_start) * share)
+
+    def arrays(self):
+        def cat(parts, dtype):
+            return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype=dtype)
+
+        return (
+            cat(self.returns, np.float64),
+            cat(self.lengths, np.int64),
+            cat(self.hits, np.int64),
+            cat(self.seconds, np.float64),
+        )
+
+
+def _loop(settings: dict, run_chunk, progress) -> tuple[_History, int, int, float, str]:
+    """Call ``run_chunk(n_episodes, step_budget, returns, lengths, hits)`` until a stop."""
+    history = _History()
+    episodes = steps = 0
+    chunk = 1
+    t0 = time.perf_counter()
+    limit = settings["time_limit"]
+    while True:
+        n = min(chunk, settings["max_episodes"] - episodes)
+        returns = np.zeros(n)
+        lengths = np.zeros(n, dtype=np.int64)
+        hits = np.zeros(n, dtype=np.int64)
+        tc = time.perf_counter()
+        ran, used, status = run_chunk(n, settings["max_env_steps"] - steps, returns, lengths, hits)
+        te = time.perf_counter()
+        history.add(returns[:ran], lengths[:ran], hits[:ran], tc - t0, te - t0)
+        episodes += int(ran)
+        steps += int(used)
+        elapsed = te - t0
+        if progress is not None:
+            progress(episodes, steps, elapsed)
+        if status == kernels.CONVERGED:
+            reason = "converged"
+        elif status == kernels.UNREACHABLE:
+            reason = "unreachable"
+        elif steps >= settings["max_env_steps"] or status == kernels.OUT_OF_STEPS:
+            reason = "max_env_steps"
+        elif episodes >= settings["max_episodes"]:
+            reason = "max_episodes"
+        elif limit is not None and elapsed >= limit:
+            reason = "time_limit"
+        else:
+            span = te - tc
+            target = (
+                _TARGET_CHUNK_SECONDS if limit is None else min(_TARGET_CHUNK_SECONDS, limit / 20)
+            )
+            if span < target / 2:
+                chunk = min(chunk * 2, _MAX_CHUNK)
+            elif span > target * 2 and chunk > 1:
+                chunk //= 2
+            continue
+        return history, episodes, steps, time.perf_counter() - t0, reason
+
+
+def _finish(spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats):
+    returns, lengths, hits, secs = history.arrays()
+    walk = greedy_path(q, world)
+    return TrainingResult(
+        learner=spec.name,
+        settings=settings,
+        q_table=q,
+        episode_returns=returns,
+        episode_lengths=lengths,
+        episode_hits=hits,
+        episode_seconds=secs,
+        episodes=episodes,
+        env_steps=steps,
+        train_seconds=seconds,
+        stop_reason=reason,
+        converged=reason == "converged",
+        path=walk.path,
+        nodes=walk.nodes,
+        cost=walk.cost,
+        reached_goal=walk.reached_goal,
+        queried=queried,
+        stats=stats,
+    )
+
+
+def _trivial_result(spec, world, settings) -> TrainingResult:
+    q = np.zeros((world.cells, 8))
+    queried = np.zeros((world.cells, 8), dtype=bool)
+    return _finish(spec, world, settings, q, _History(), 0, 0, 0.0, "converged", queried, {})
+
+
+def _model_arrays(cells: int):
+    return (
+        np.full((cells, 8), -1, dtype=np.int64),
+        np.full((cells, 8), -1, dtype=np.int8),
+        np.zeros(cells, dtype=np.int8),
+        np.zeros((cells, 8), dtype=np.bool_),
+    )
+
+
+def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) -> np.ndarray:
+    """The initial Q-table: ``zero``, ``random`` (uniform in [0, 0.01)) or ``heuristic``.
+
+    ``heuristic`` is optimistic: ``Q0(s, a) = gamma ** (c_a + h(s'_free) - 1)`` with ``h`` the
+    obstacle-free distance to the goal and ``s'_free`` where ``a`` lands in free space; a move off
+    the map (known from the map size) gets the bump value ``-hit_penalty + gamma ** (c_a + h(s) -
+    1)``. It is an upper bound of ``Q*`` on every move that can be made, and stays one under the
+    updates in a deterministic world, for any ``alpha``.
+    """
+    height, width = world.shape
+    cells = world.cells
+    q = np.zeros((cells, 8))
+    if init == "random":
+        kernels.random_init(q, rng, RANDOM_INIT_SCALE)
+    elif init == "heuristic":
+        h = free_space_distance(world.shape, world.goal, world.metric)
+        rows, cols = np.divmod(np.arange(cells), width)
+        for a in range(8):
+            r2 = rows + int(kernels.DELTA_ROW[a])
+            c2 = cols + int(kernels.DELTA_COL[a])
+            inside = (r2 >= 0) & (r2 < height) & (c2 >= 0) & (c2 < width)
+            target = np.where(inside, r2 * width + c2, 0)
+            c = float(world.move_cost[a])
+            q[:, a] = np.where(
+                inside,
+                gamma ** (c + h[target] - 1.0),
+                -hit_penalty + gamma ** (c + h - 1.0),
+            )
+    return q
+
+
+def _run_q(spec, world, settings, progress) -> TrainingResult:
+    height, width = world.shape
+    cells = world.cells
+    gamma = settings["gamma"]
+    rng = new_rng(settings["seed"])
+    q = initial_q(world, settings["init"], gamma, settings["hit_penalty"], rng)
+    model_next, model_out, cell_known, queried = _model_arrays(cells)
+    cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
+    disc = gamma**cost
+    goal_reward = gamma ** (cost - 1.0)
+    exploration = settings["exploration"]
+    kind = EXPLORATION_CODE[exploration]
+    schedule = settings.get(exploration if exploration != "boltzmann" else "temperature")
+    # [current value, decay, floor, temperature of the cached Boltzmann weights]
+    sched = np.append(
+        Schedule(**schedule).as_array() if isinstance(schedule, dict) else np.zeros(3), -1.0
+    )
+    cert = kernels.CERT_Q_BOUND if settings["init"] == "heuristic" else kernels.CERT_MODEL
+    replay = spec.replay
+    traj_len = min(settings["max_episode_steps"], REPLAY_CAPACITY) if replay else 1
+    traj_state = np.zeros(traj_len, dtype=np.int64)
+    traj_action = np.zeros(traj_len, dtype=np.int64)
+    weights = np.zeros((cells, 10))  # cached Boltzmann weights, their max and sum
+    wstamp = np.full(cells + 1, -1, dtype=np.int64)  # validity per state; last: the version
+    wstamp[-1] = 0
+    seen = np.zeros(cells, dtype=np.int64)
+    stamp = np.zeros(1, dtype=np.int64)
+    octile = world.metric == "octile"
+
+    def run_chunk(n, budget, returns, lengths, hits):
+        return kernels.q_chunk(
+            world.next_node, world.outcome, queried, width, height, world.start, world.goal,
+            cost, disc, goal_reward, q, model_next, model_out, cell_known, rng, weights, wstamp,
+            seen, stamp, traj_state, traj_action, settings["alpha"], settings["hit_penalty"], kind,
+            sched, replay, cert, world.corner_cutting, octile, settings["max_episode_steps"],
+            budget, n, returns, lengths, hits,
+        )  # fmt: skip
+
+    history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress)
+    stats = {"final_exploration_value": float(sched[0]) if kind else 0.0}
+    return _finish(
+        spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats
+    )
+
+
+def _run_dyna(spec, world, settings, progress) -> TrainingResult:
+    height, width = world.shape
+    cells = world.cells
+    cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
+    octile = world.metric == "octile"
+    cc = world.corner_cutting
+    model_next, model_out, cell_known, queried = _model_arrays(cells)
+    g = np.empty(cells)
+    rhs = np.empty(cells)
+    heap = np.zeros(cells, dtype=np.int64)
+    pos = np.full(cells, -1, dtype=np.int64)
+    key1 = np.zeros(cells)
+    key2 = np.zeros(cells)
+    meta = np.zeros(2, dtype=np.int64)
+    fmeta = np.zeros(1)
+    cand_s = np.zeros(32, dtype=np.int64)
+    cand_a = np.zeros(32, dtype=np.int64)
+    cand_old = np.zeros(32, dtype=np.int64)
+    seen = np.zeros(cells, dtype=np.int64)
+    stamp = np.zeros(1, dtype=np.int64)
+    counters = np.zeros(2, dtype=np.int64)
+    t0 = time.perf_counter()
+    counters[0] += dstar.dyna_init(
+        world.start, world.goal, width, height, cost, octile, cc, g, rhs, heap, pos, key1, key2,
+        meta, fmeta, model_next, model_out, cell_known,
+    )  # fmt: skip
+    init_seconds = time.perf_counter() - t0
+
+    def run_chunk(n, budget, returns, lengths, hits):
+        return dstar.dyna_chunk(
+            world.next_node, world.outcome, queried, width, height, world.start, world.goal,
+            cost, octile, cc, g, rhs, heap, pos, key1, key2, meta, fmeta, model_next, model_out,
+            cell_known, cand_s, cand_a, cand_old, seen, stamp, settings["max_episode_steps"],
+            budget, n, returns, lengths, hits, counters,
+        )  # fmt: skip
+
+    history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress)
+    history.seconds = [part + init_seconds for part in history.seconds]
+    t1 = time.perf_counter()
+    if reason != "converged":  # the full value field for the table
+        counters[0] += dstar.compute_shortest_path(
+            world.start, True, world.goal, width, height, cost, octile, cc, g, rhs, heap, pos,
+            key1, key2, meta, fmeta, model_next, model_out, cell_known,
+        )  # fmt: skip
+    q = dstar.dyna_q_table(width, height, cost, g, model_next, model_out, cell_known, cc)
+    q[cell_known == kernels.BLOCKED] = -np.inf
+    seconds += init_seconds + (time.perf_counter() - t1)
+    stats = {
+        "expansions": int(counters[0]),
+        "surprises": int(counters[1]),
+        "known_blocked_cells": int((cell_known == kernels.BLOCKED).sum()),
+    }
+    return _finish(
+        spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats
+    )
