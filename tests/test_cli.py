@@ -187,3 +187,88 @@ def test_unknown_option_is_a_usage_error(capsys):
 def test_bad_size_for_gen(capsys):
     code, _, err = run(capsys, "gen", "random", "--size", "10by10")
     assert code == 2 and "10by10" in err
+
+
+# --- solve / show --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("learner", ["q", "q-replay", "dyna"])
+def test_solve_json_reports_an_optimal_learned_path(capsys, learner):
+    code, out, err = run(capsys, "solve", PAPER10, "--learner", learner, "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    keys = {"path", "nodes", "cost", "optimal_cost", "optimal", "reached_goal", "episodes"}
+    assert keys | {"env_steps", "train_seconds", "learner"} <= data.keys()
+    assert data["optimal"] is True and data["reached_goal"] is True
+    assert data["cost"] == pytest.approx(data["optimal_cost"])
+    assert data["nodes"][0] == 30 and data["nodes"][-1] == 39
+    assert data["learner"] == learner
+
+
+def test_solve_with_the_papers_settings_prints_the_verdict(capsys):
+    argv = ["--learner", "q", "--alpha", "0.99", "--gamma", "0.9", "--init", "random"]
+    code, out, err = run(capsys, "solve", PAPER8, *argv, "--metric", "steps", "--seed", "4")
+    assert code == 0, err
+    assert "optimal: yes" in out
+    assert out.splitlines()[1].startswith("path (nodes): 50 ")
+
+
+def test_solve_saves_a_policy_that_show_replays(capsys, tmp_path):
+    policy = tmp_path / "p.npz"
+    code, out, err = run(capsys, "solve", PAPER10, "--save", str(policy), "--json")
+    assert code == 0, err
+    learned = json.loads(out)["nodes"]
+    code, out, err = run(capsys, "show", str(policy), "--json")
+    assert code == 0, err
+    assert json.loads(out)["nodes"] == learned
+    code, out, err = run(capsys, "show", str(policy), "--map", PAPER10)
+    assert code == 0 and "path (nodes): " + " ".join(map(str, learned)) in out
+
+
+def test_show_refuses_a_policy_made_for_another_map(capsys, tmp_path):
+    policy = tmp_path / "p.npz"
+    assert run(capsys, "solve", PAPER10, "--save", str(policy))[0] == 0
+    code, out, err = run(capsys, "show", str(policy), "--map", PAPER8)
+    assert code == 2 and out == ""
+    assert "p.npz was learned on a 10x10 map, not this 8x8 one" in err
+    moved = (
+        (EXAMPLES / "paper-10x10.txt")
+        .read_text()
+        .replace("..#.......\n..#....", "..#...#...\n..#....", 1)
+    )
+    code, out, err = run(capsys, "show", str(policy), "--map", write(tmp_path, "m.txt", moved))
+    assert code == 2 and out == "" and "p.npz" in err and "Traceback" not in err
+
+
+def test_show_refuses_a_file_that_is_not_a_policy(capsys, tmp_path):
+    bogus = write(tmp_path, "p.npz", b"not a zip file at all")
+    code, _, err = run(capsys, "show", bogus)
+    assert code == 2 and "p.npz" in err and "Traceback" not in err
+
+
+def test_solve_plot_writes_the_map_and_the_reward_curve(capsys, tmp_path):
+    target = tmp_path / "out.png"
+    code, _, err = run(capsys, "solve", PAPER8, "--learner", "q", "--plot", str(target))
+    assert code == 0, err
+    for path in (target, tmp_path / "out-rewards.png"):
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+BAD_SOLVE = {
+    "alpha-out-of-range": (["--learner", "q", "--alpha", "1.5"], "alpha"),
+    "gamma-out-of-range": (["--learner", "q", "--gamma", "-1"], "gamma"),
+    "zero-episodes": (["--max-episodes", "0"], "max_episodes"),
+    "unknown-learner": (["--learner", "sarsa"], "invalid choice"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_SOLVE), ids=list(BAD_SOLVE))
+def test_bad_solve_option_is_named_with_exit_2(capsys, case):
+    argv, needle = BAD_SOLVE[case]
+    code, out, err = run(capsys, "solve", PAPER8, *argv)
+    assert code == 2 and out == "" and needle in err and "Traceback" not in err
+
+
+def test_solve_unreachable_goal_exits_1(capsys, tmp_path):
+    code, _, err = run(capsys, "solve", write(tmp_path, "m.txt", "S.#.\n###.\n...G\n"))
+    assert code == 1 and "no path from" in err

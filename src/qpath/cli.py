@@ -9,6 +9,7 @@ import argparse
 import json
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from . import __version__
 from .errors import InputError, NoPathError, QpathError
@@ -18,6 +19,8 @@ PROG = "qpath"
 
 MAIN_EPILOG = """\
 examples:
+  qpath solve examples/paper-8x8.txt                learn the paper's 8x8 example and show the path
+  qpath solve examples/paper-10x10.txt --learner q --init random --plot out.png
   qpath plan examples/paper-8x8.txt                 optimal path of the paper's 8x8 example
   qpath plan examples/paper-10x10.txt --metric steps --json
   qpath gen maze --size 21x21 --seed 1 -o maze.txt  write a generated map
@@ -32,6 +35,23 @@ examples:
   qpath plan maps/arena.map.scen --sample 20     check the referee against a Moving AI .scen
 
 CELL is a node number (50) or row,col (6,2); node = row * width + col."""
+
+SOLVE_EPILOG = """\
+examples:
+  qpath solve examples/paper-8x8.txt
+  qpath solve examples/paper-10x10.txt --learner q --alpha 0.99 --gamma 0.9 --init random
+  qpath solve examples/paper-10x10.txt --metric steps --seed 3 --json
+  qpath solve examples/paper-8x8.txt --save policy.npz --plot path.png
+
+The learned path is checked against the exact referee (qpath plan). --plot FILE.png writes the
+map with the learned path (green) over the optimal one, and FILE-rewards.png the reward curve
+over episodes and over wall time."""
+
+SHOW_EPILOG = """\
+examples:
+  qpath solve examples/paper-8x8.txt --save policy.npz
+  qpath show policy.npz
+  qpath show policy.npz --map examples/paper-8x8.txt --plot policy.png"""
 
 GEN_EPILOG = """\
 examples:
@@ -69,6 +89,27 @@ def _add_common_map_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _add_learner_options(p: argparse.ArgumentParser) -> None:
+    from .learn import DEFAULT_LEARNER, LEARNERS
+
+    g = p.add_argument_group("learner")
+    g.add_argument(
+        "--learner",
+        choices=list(LEARNERS),
+        default=DEFAULT_LEARNER,
+        help=f"learning method (default: {DEFAULT_LEARNER}; q is the paper's)",
+    )
+    g.add_argument("--exploration", choices=["boltzmann", "epsilon"], help="action selection")
+    g.add_argument("--alpha", type=float, metavar="A", help="learning rate (paper: 0.99)")
+    g.add_argument("--gamma", type=float, metavar="G", help="discount (paper: 0.9)")
+    g.add_argument("--temperature", type=float, metavar="T", help="Boltzmann temperature")
+    g.add_argument("--epsilon", type=float, metavar="E", help="epsilon-greedy rate")
+    g.add_argument("--init", choices=["zero", "random", "heuristic"], help="Q-table start")
+    g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    g.add_argument("--max-episodes", type=int, metavar="N", help="stop after N episodes")
+    g.add_argument("--time-limit", type=float, metavar="S", help="stop after S seconds")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog=PROG,
@@ -97,6 +138,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_cmd_plan)
 
     p = sub.add_parser(
+        "solve",
+        help="learn the shortest path with Q-learning",
+        description="Train a learner on the map, print the learned path and check it "
+        "against the exact referee.",
+        epilog=SOLVE_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument("map", metavar="MAP", help="map file (.txt ASCII, .map Moving AI, .json)")
+    _add_common_map_options(p)
+    _add_learner_options(p)
+    p.add_argument("--save", metavar="FILE.npz", help="save the learned policy")
+    p.add_argument("--plot", metavar="FILE.png", help="write figures (.png, .svg or .pdf)")
+    p.set_defaults(run=_cmd_solve)
+
+    p = sub.add_parser(
+        "show",
+        help="show a saved policy's greedy path",
+        description="Load a policy saved by 'qpath solve --save' and show its greedy path.",
+        epilog=SHOW_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument("policy", metavar="FILE.npz")
+    p.add_argument("--map", metavar="MAP", help="check the policy against this map file")
+    p.add_argument("--plot", metavar="FILE.png", help="write the map with the greedy path")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=_cmd_show)
+
+    p = sub.add_parser(
         "gen",
         help="generate a map",
         description="Generate a random, maze or rooms map and write it (stdout by default).",
@@ -111,6 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="random seed (default: fresh)")
     p.add_argument("-o", "--output", metavar="FILE", help="write here (.txt, .map, .json)")
     p.set_defaults(run=_cmd_gen)
+
+    from .robot.cli import add_robot_parser
+
+    add_robot_parser(sub)
     return parser
 
 
@@ -232,6 +305,165 @@ def _plan_scenarios(args: argparse.Namespace) -> int:
 def _matches_scen(cost: float, optimal: float) -> bool:
     """Equal within the .scen files' printed precision (1e-3 relative, or 0.006 absolute)."""
     return abs(cost - optimal) <= max(1e-3 * abs(optimal), 0.006)
+
+
+class _Progress:
+    """A one-line progress display on stderr, shown only on a terminal and after one second."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self.enabled = sys.stderr.isatty()
+        self.shown = False
+
+    def __call__(self, episodes: int, env_steps: int, seconds: float) -> None:
+        if self.enabled and seconds >= 1.0:
+            self.shown = True
+            print(
+                f"\r{self.label}: {episodes} episodes, {env_steps:,} env steps, {seconds:.1f} s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    def close(self) -> None:
+        if self.shown:
+            print(file=sys.stderr)
+
+
+def _training_kwargs(args: argparse.Namespace) -> dict:
+    names = ("exploration", "alpha", "gamma", "temperature", "epsilon", "init", "max_episodes")
+    kwargs = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
+    if args.time_limit is not None:
+        kwargs["time_limit"] = args.time_limit
+    return kwargs
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from .learn import train
+    from .mapio import format_ascii
+    from .plan import shortest_path
+
+    grid = _endpoints(_load(args.map), args)
+    optimal = shortest_path(grid, metric=args.metric, corner_cutting=args.corner_cutting)
+    progress = _Progress(f"training {args.learner}")
+    try:
+        result = train(
+            grid,
+            learner=args.learner,
+            metric=args.metric,
+            corner_cutting=args.corner_cutting,
+            seed=args.seed,
+            progress=progress,
+            **_training_kwargs(args),
+        )
+    finally:
+        progress.close()
+    is_optimal = result.reached_goal and _same_cost(result.cost, optimal.cost)
+    if args.save:
+        from .policy import save_policy
+
+        save_policy(args.save, result, grid)
+    if args.plot:
+        _write_solve_figures(args.plot, grid, result, optimal.path)
+    if args.json:
+        _print_json(
+            {
+                "map": args.map,
+                "learner": result.learner,
+                "path": [_cell_json(c) for c in result.path],
+                "nodes": list(result.nodes),
+                "cost": result.cost,
+                "optimal_cost": optimal.cost,
+                "optimal": is_optimal,
+                "reached_goal": result.reached_goal,
+                "converged": result.converged,
+                "stop_reason": result.stop_reason,
+                "episodes": result.episodes,
+                "env_steps": result.env_steps,
+                "train_seconds": result.train_seconds,
+                "metric": args.metric,
+                "corner_cutting": args.corner_cutting,
+                "start": _cell_json(grid.start),
+                "goal": _cell_json(grid.goal),
+                "settings": result.settings,
+            }
+        )
+        return 0 if result.reached_goal else 1
+    print(
+        f"learner: {result.learner} ({result.stop_reason} after {result.episodes} episodes, "
+        f"{result.env_steps:,} env steps, {_duration(result.train_seconds)})"
+    )
+    print(f"path (nodes): {' '.join(map(str, result.nodes))}")
+    if result.reached_goal:
+        verdict = "yes" if is_optimal else "NO"
+        print(f"cost: {result.cost:.6g}, optimal cost: {optimal.cost:.6g}, optimal: {verdict}")
+    else:
+        print(f"the greedy path does not reach the goal (optimal cost: {optimal.cost:.6g})")
+    if grid.height <= 64 and grid.width <= 120:
+        print()
+        print(format_ascii(grid, path_cells=result.path), end="")
+    return 0 if result.reached_goal else 1
+
+
+def _same_cost(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * max(1.0, abs(b))
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.0f} µs"
+    if seconds < 1.0:
+        return f"{seconds * 1e3:.1f} ms"
+    return f"{seconds:.2f} s"
+
+
+def _write_solve_figures(target: str, grid: Grid, result, optimal_path) -> None:
+    from .plots import plot_map, plot_rewards, save_figure
+
+    path = Path(target)
+    save_figure(
+        plot_map(grid, path=result.path, optimal_path=optimal_path, q_table=result.q_table), path
+    )
+    rewards = path.with_name(f"{path.stem}-rewards{path.suffix}")
+    save_figure(plot_rewards(result.episode_returns, result.episode_seconds), rewards)
+    print(f"wrote {path} and {rewards}", file=sys.stderr)
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from .learn import greedy_path
+    from .mapio import format_ascii
+    from .policy import load_policy
+
+    grid = _load(args.map) if args.map else None
+    policy = load_policy(args.policy, grid=grid)
+    grid = policy.grid if grid is None else grid.replace(start=policy.start, goal=policy.goal)
+    walk = greedy_path(
+        policy.q_table, grid, metric=policy.metric, corner_cutting=policy.corner_cutting
+    )
+    if args.plot:
+        from .plots import plot_map, save_figure
+
+        save_figure(plot_map(grid, path=walk.path, q_table=policy.q_table), args.plot)
+    if args.json:
+        _print_json(
+            {
+                "policy": args.policy,
+                "learner": policy.learner,
+                "metric": policy.metric,
+                "path": [_cell_json(c) for c in walk.path],
+                "nodes": walk.nodes,
+                "cost": walk.cost,
+                "reached_goal": walk.reached_goal,
+            }
+        )
+        return 0 if walk.reached_goal else 1
+    print(f"policy: {args.policy} ({policy.learner}, {policy.metric})")
+    print(f"path (nodes): {' '.join(map(str, walk.nodes))}")
+    print(f"cost: {walk.cost:.6g}" + ("" if walk.reached_goal else " (does not reach the goal)"))
+    if grid.height <= 64 and grid.width <= 120:
+        print()
+        print(format_ascii(grid, path_cells=walk.path), end="")
+    return 0 if walk.reached_goal else 1
 
 
 def _cmd_gen(args: argparse.Namespace) -> int:
