@@ -171,13 +171,13 @@ def test_reward_curve_has_episode_and_wall_time_panels(
 ):
     rng = np.random.default_rng(1)
     returns = rng.normal(size=episodes)
-    seconds = rng.random(episodes) * 1e-3 if with_seconds else None
+    seconds = np.cumsum(rng.random(episodes) * 1e-3) if with_seconds else None
     fig = plot_rewards(returns, seconds)
     assert len(fig.axes) == panels
     assert fig.axes[0].get_xlabel() == "episode"
     if with_seconds:
         assert fig.axes[1].get_xlabel() == "wall time (s)"
-        assert fig.axes[1].get_xlim()[1] >= seconds.sum() * 0.99
+        assert fig.axes[1].get_xlim()[1] >= seconds[-1] * 0.99
     labels = [ln.get_label() for ln in fig.axes[0].lines]
     assert any(label.startswith("moving average") for label in labels) == averaged
     assert save_figure(fig, tmp_path / "rewards.png").read_bytes().startswith(PNG_MAGIC)
@@ -190,6 +190,7 @@ def test_reward_curve_has_episode_and_wall_time_panels(
         pytest.param([1.0, 2.0], [0.1], "entries", id="length"),
         pytest.param([1.0, 2.0], [0.1, -0.1], "non-negative", id="negative"),
         pytest.param([1.0, 2.0], [0.1, np.nan], "finite", id="nan"),
+        pytest.param([1.0, 2.0], [0.2, 0.1], "non-decreasing", id="decreasing"),
     ],
 )
 def test_reward_curve_bad_input_is_an_input_error(returns, seconds, match):

@@ -308,10 +308,12 @@ def plot_rewards(
 
     Args:
         episode_returns: the return of each episode, in order.
-        episode_seconds: the seconds *each* episode took (not cumulative), same length.
+        episode_seconds: the wall time elapsed at the end of each episode (cumulative, as
+            :attr:`qpath.learn.TrainingResult.episode_seconds`), same length.
 
     Raises:
-        InputError: no episodes, or timings of another length, negative or not finite.
+        InputError: no episodes, or timings of another length, negative, decreasing or not
+            finite.
     """
     returns = np.asarray(episode_returns, dtype=np.float64).ravel()
     if returns.size == 0:
@@ -323,9 +325,9 @@ def plot_rewards(
             raise InputError(
                 f"episode_seconds has {seconds.size} entries for {returns.size} episodes"
             )
-        if not np.all(np.isfinite(seconds)) or (seconds < 0).any():
-            raise InputError("episode_seconds must be finite, non-negative durations")
-        axes_x.append(("wall time (s)", np.cumsum(seconds)))
+        if not np.all(np.isfinite(seconds)) or (seconds < 0).any() or (np.diff(seconds) < 0).any():
+            raise InputError("episode_seconds must be finite, non-negative and non-decreasing")
+        axes_x.append(("wall time (s)", seconds))
 
     fig = Figure(figsize=(5.0 * len(axes_x), 3.6), layout="constrained")
     axes = fig.subplots(1, len(axes_x), squeeze=False)[0]
