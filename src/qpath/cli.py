@@ -42,6 +42,12 @@ examples:
   qpath solve examples/paper-10x10.txt --learner q --alpha 0.99 --gamma 0.9 --init random
   qpath solve examples/paper-10x10.txt --metric steps --seed 3 --json
   qpath solve examples/paper-8x8.txt --save policy.npz --plot path.png
+  qpath solve examples/paper-10x10.txt --learner q --init random --demo demo.txt
+  qpath solve examples/paper-8x8.txt --learner q --demo-path "50 42 34 27 20 13 6"
+
+A demonstration (--demo FILE: one cell a line, node number or row,col, '#' comments, or a JSON
+list of cells; --demo-path "CELL CELL ...") is a path from the start to the goal shown to the
+learner: it is checked on the map, then seeds the learner and shapes its reward (qpath.learn.demo).
 
 The learned path is checked against the exact referee (qpath plan). --plot FILE.png writes the
 map with the learned path (green) over the optimal one, and FILE-rewards.png the reward curve
@@ -150,6 +156,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_learner_options(p)
     p.add_argument("--save", metavar="FILE.npz", help="save the learned policy")
     p.add_argument("--plot", metavar="FILE.png", help="write figures (.png, .svg or .pdf)")
+    g = p.add_argument_group("demonstrations (repeatable)")
+    g.add_argument(
+        "--demo", action="append", default=[], metavar="FILE", help="a demonstration file"
+    )
+    g.add_argument(
+        "--demo-path",
+        action="append",
+        default=[],
+        metavar="CELLS",
+        help='a demonstration given inline: "50 42 34 ..." or "6,2 5,2 ..."',
+    )
     p.set_defaults(run=_cmd_solve)
 
     p = sub.add_parser(
@@ -182,8 +199,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_cmd_gen)
 
     from .robot.cli import add_robot_parser
+    from .web.cli import add_serve_parser
 
     add_robot_parser(sub)
+    add_serve_parser(sub)
     return parser
 
 
@@ -344,6 +363,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from .plan import shortest_path
 
     grid = _endpoints(_load(args.map), args)
+    demos = _read_demos(grid, args)
     optimal = shortest_path(grid, metric=args.metric, corner_cutting=args.corner_cutting)
     progress = _Progress(f"training {args.learner}")
     try:
@@ -354,6 +374,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             corner_cutting=args.corner_cutting,
             seed=args.seed,
             progress=progress,
+            demos=demos or None,
             **_training_kwargs(args),
         )
     finally:
@@ -386,6 +407,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
                 "start": _cell_json(grid.start),
                 "goal": _cell_json(grid.goal),
                 "settings": result.settings,
+                "demos": [d.summary() for d in demos],
             }
         )
         return 0 if result.reached_goal else 1
@@ -393,6 +415,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         f"learner: {result.learner} ({result.stop_reason} after {result.episodes} episodes, "
         f"{result.env_steps:,} env steps, {_duration(result.train_seconds)})"
     )
+    for d in demos:
+        print(f"demonstration {d.source}: {d.steps} moves, cost {d.cost(args.metric):.6g}")
     print(f"path (nodes): {' '.join(map(str, result.nodes))}")
     if result.reached_goal:
         verdict = "yes" if is_optimal else "NO"
@@ -403,6 +427,18 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         print()
         print(format_ascii(grid, path_cells=result.path), end="")
     return 0 if result.reached_goal else 1
+
+
+def _read_demos(grid: Grid, args: argparse.Namespace) -> list:
+    """The demonstrations of --demo FILE / --demo-path CELLS, checked on the map (InputError)."""
+    from .learn import demo_from_cells, read_demo
+
+    rule = {"corner_cutting": args.corner_cutting}
+    demos = [read_demo(path, grid, **rule) for path in args.demo]
+    for index, cells in enumerate(args.demo_path, start=1):
+        name = "--demo-path" if len(args.demo_path) == 1 else f"--demo-path #{index}"
+        demos.append(demo_from_cells(cells, grid, source=name, **rule))
+    return demos
 
 
 def _same_cost(a: float, b: float) -> bool:

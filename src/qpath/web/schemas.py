@@ -1,0 +1,429 @@
+"""Request and response bodies of the web API (pydantic models; they make the OpenAPI schema).
+
+Every request body is checked strictly: unknown fields, wrong types and values out of range get
+a 422 that names the field. What a model cannot check alone (a ragged map, a start on an
+obstacle, a map over the server's size limit) is checked by :func:`map_to_grid`, which raises
+:class:`FieldError` with the field's location, answered the same way.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StrictStr
+
+from ..errors import InputError
+from ..grid import Grid, parse_cell
+from ..learn import DEFAULT_LEARNER, EXPLORATIONS, INITS, LEARNERS
+
+__all__ = [
+    "HARD_MAX_SIDE",
+    "FieldError",
+    "GenerateIn",
+    "MapData",
+    "MapIn",
+    "MapList",
+    "MapOut",
+    "ParseIn",
+    "RunCreated",
+    "RunIn",
+    "RunList",
+    "RunOut",
+    "ServerInfo",
+    "cell_json",
+    "map_to_grid",
+    "rows_of",
+]
+
+#: No request may hold a map with a side longer than this, whatever the server's limit.
+HARD_MAX_SIDE = 4096
+#: Longest text accepted by the map upload endpoint (a 4096 x 4096 map with line ends fits).
+MAX_UPLOAD_CHARS = 17_000_000
+
+#: A map row. The pattern is documented (and guides schema fuzzers) but checked by
+#: :func:`map_to_grid`, whose message names the row, the column and the character.
+Row = Annotated[
+    StrictStr,
+    Field(min_length=1, max_length=HARD_MAX_SIDE, json_schema_extra={"pattern": "^[.#@SG]+$"}),
+]
+CellIn = Annotated[
+    list[StrictInt] | StrictInt | StrictStr,
+    Field(
+        description="a cell: [row, col], a node number (row * width + col), or 'row,col'",
+        examples=[[6, 2], 50, "6,2"],
+    ),
+]
+Learner = Literal[tuple(LEARNERS)]  # type: ignore[valid-type]
+Number = Annotated[StrictFloat | StrictInt, Field(ge=0, le=1e9)]
+Schedule = Annotated[
+    Number | Annotated[list[Number], Field(min_length=3, max_length=3)],
+    Field(examples=[1.0, [1.0, 0.95, 0.01]]),
+]
+
+
+class FieldError(Exception):
+    """A request field that is well-typed but wrong (answered with 422 naming ``loc``)."""
+
+    def __init__(self, loc: tuple[str | int, ...], msg: str) -> None:
+        super().__init__(msg)
+        self.loc = loc
+        self.msg = msg
+
+
+# --- maps -------------------------------------------------------------------------------------
+class MapIn(BaseModel):
+    """A map as sent by the page: ASCII rows in the DESIGN.md legend, start and goal."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        strict=True,
+        json_schema_extra={
+            "examples": [{"name": "wall", "map": ["S..#....", "...#....", ".......G"]}]
+        },
+    )
+
+    name: Annotated[StrictStr, Field(max_length=200)] | None = Field(
+        None, description="a name to show in the lists"
+    )
+    map: list[Row] = Field(
+        min_length=1,
+        max_length=HARD_MAX_SIDE,
+        description="the rows, top first: '.' free, '#' or '@' blocked, 'S' start, 'G' goal "
+        "(one of each at most); all rows the same length",
+        examples=[["S.......", "..##....", "......G."]],
+    )
+    start: CellIn | None = Field(None, description="start cell; default: the 'S' in the rows")
+    goal: CellIn | None = Field(None, description="goal cell; default: the 'G' in the rows")
+
+
+class MapOut(BaseModel):
+    id: int
+    name: str
+    height: int
+    width: int
+    map: list[str] = Field(description="rows: '.' free, '#' blocked (start and goal apart)")
+    start: list[int] | None
+    goal: list[int] | None
+    created: float = Field(description="seconds since the epoch")
+    updated: float
+
+
+class MapSummary(BaseModel):
+    id: int
+    name: str
+    height: int
+    width: int
+    start: list[int] | None
+    goal: list[int] | None
+    created: float
+    updated: float
+
+
+class MapList(BaseModel):
+    maps: list[MapSummary]
+    total: int
+
+
+class MapData(BaseModel):
+    """An unsaved map, as generated or read from an uploaded file."""
+
+    height: int
+    width: int
+    map: list[str]
+    start: list[int] | None
+    goal: list[int] | None
+    note: str | None = Field(None, description="what the reader made of the file, if notable")
+
+
+class GenerateIn(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        strict=True,
+        json_schema_extra={"examples": [{"kind": "maze", "height": 21, "width": 21, "seed": 1}]},
+    )
+
+    kind: Literal["random", "maze", "rooms"]
+    height: Annotated[StrictInt, Field(ge=2, le=HARD_MAX_SIDE)]
+    width: Annotated[StrictInt, Field(ge=2, le=HARD_MAX_SIDE)]
+    density: Annotated[StrictFloat | StrictInt, Field(ge=0, lt=1)] | None = Field(
+        None, description="random maps: probability that a cell is blocked (default 0.2)"
+    )
+    seed: Annotated[StrictInt, Field(ge=0, lt=2**63)] | None = None
+
+
+class ParseIn(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        strict=True,
+        json_schema_extra={
+            "examples": [{"text": "type octile\nheight 2\nwidth 3\nmap\n.T.\n..@\n"}]
+        },
+    )
+
+    text: Annotated[StrictStr, Field(max_length=MAX_UPLOAD_CHARS)] = Field(
+        description="the file's content"
+    )
+    format: Literal["auto", "ascii", "movingai"] = Field(
+        "auto", description="'auto': Moving AI if the text starts with a 'type' line"
+    )
+    filename: Annotated[StrictStr, Field(max_length=255)] | None = Field(
+        None, description="only used in error messages; nothing is read from disk"
+    )
+
+
+# --- runs -------------------------------------------------------------------------------------
+class RunIn(MapIn):
+    """A training to start: the map and the learner's settings (all optional)."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        strict=True,
+        json_schema_extra={
+            "examples": [
+                {"map": ["........", "...#....", "...#....", "........"], "start": [3, 0],
+                 "goal": [0, 7], "learner": "q", "alpha": 0.99, "gamma": 0.9, "seed": 1},
+                {"map": ["S..#", "...#", "...G"], "learner": "dyna", "metric": "steps"},
+            ]
+        },
+    )  # fmt: skip
+
+    map_id: Annotated[StrictInt, Field(ge=1)] | None = Field(
+        None, description="the saved map this run was made from (for the lists only)"
+    )
+    learner: Learner = Field(
+        DEFAULT_LEARNER,
+        description="the learning algorithm: "
+        + "; ".join(f"'{name}': {spec.summary}" for name, spec in LEARNERS.items()),
+    )
+    metric: Literal["octile", "steps"] = Field("octile", description="move costs")
+    corner_cutting: StrictBool = Field(False, description="allow diagonal moves past corners")
+    exploration: Literal[tuple(EXPLORATIONS)] | None = Field(  # type: ignore[valid-type]
+        None,
+        description="Q learners: 'boltzmann' (softmax with a temperature), 'epsilon' "
+        "(epsilon-greedy) or 'greedy'; 'dyna' explores by optimism and takes none",
+    )
+    alpha: Annotated[StrictFloat | StrictInt, Field(gt=0, le=1)] | None = Field(
+        None, description="learning rate, in (0, 1] (Q learners; default 0.99)"
+    )
+    gamma: Annotated[StrictFloat | StrictInt, Field(gt=0, lt=1)] | None = Field(
+        None, description="discount factor, in (0, 1) (Q learners; default 0.9)"
+    )
+    temperature: Schedule | None = Field(
+        None,
+        description="Boltzmann temperature: the start value, or [start, decay per episode, "
+        "floor] (default: by init)",
+    )
+    epsilon: Schedule | None = Field(
+        None, description="epsilon-greedy rate: the start value in [0, 1], or [start, decay, floor]"
+    )
+    init: Literal[tuple(INITS)] | None = Field(  # type: ignore[valid-type]
+        None, description="initial Q-values (Q learners; default 'heuristic', optimistic)"
+    )
+    hit_penalty: Annotated[StrictFloat | StrictInt, Field(ge=0, le=1e6)] | None = Field(
+        None, description="negative reward of a wall or obstacle hit (Q learners; default 1)"
+    )
+    seed: Annotated[StrictInt, Field(ge=0, lt=2**63)] = Field(0, description="random seed")
+    max_episodes: Annotated[StrictInt, Field(ge=1, le=100_000_000)] | None = None
+    max_env_steps: Annotated[StrictInt, Field(ge=1, le=10_000_000_000)] | None = None
+    time_limit: Annotated[StrictFloat | StrictInt, Field(gt=0, le=86_400)] | None = Field(
+        None, description="seconds; at most the server's per-run limit (the default)"
+    )
+    max_episode_steps: Annotated[StrictInt, Field(ge=1, le=100_000_000)] | None = None
+
+
+class RunCreated(BaseModel):
+    id: int
+    status: str
+    queue_position: int | None = Field(None, description="runs ahead of this one, if queued")
+
+
+class Progress(BaseModel):
+    episodes: int = 0
+    env_steps: int = 0
+    seconds: float = 0.0
+
+
+class RunResult(BaseModel):
+    """What a finished training learned, next to the referee's optimum."""
+
+    cost: float | None = Field(description="cost of the learned greedy path; null if it fails")
+    optimal_cost: float = Field(description="the exact planner's optimal cost")
+    optimal: bool = Field(description="the learned path reaches the goal at the optimal cost")
+    reached_goal: bool
+    cost_ratio: float | None = Field(description="cost / optimal_cost")
+    path: list[list[int]] = Field(description="learned greedy path, [row, col] cells")
+    nodes: list[int]
+    optimal_path: list[list[int]]
+    optimal_nodes: list[int]
+    episodes: int
+    env_steps: int
+    train_seconds: float
+    stop_reason: str
+    converged: bool
+    learner: str
+    settings: dict[str, Any] = Field(description="every setting the learner used")
+
+
+class Download(BaseModel):
+    group: str = Field(description="map, policy, figures or robot")
+    label: str
+    href: str
+
+
+class RunOut(BaseModel):
+    id: int
+    name: str
+    status: Literal["queued", "running", "done", "failed", "cancelled"]
+    map_id: int | None
+    created: float
+    started: float | None
+    finished: float | None
+    height: int
+    width: int
+    map: list[str]
+    start: list[int]
+    goal: list[int]
+    settings: dict[str, Any] = Field(description="the settings as requested")
+    progress: Progress
+    live_path: list[list[int]] | None = Field(
+        None, description="while running: the current greedy path, if known"
+    )
+    result: RunResult | None
+    error: str | None
+    downloads: list[Download] = Field(
+        default_factory=list, description="files of this run: map, policy, figures, robot"
+    )
+
+
+class RunSummary(BaseModel):
+    id: int
+    name: str
+    status: str
+    map_id: int | None
+    height: int
+    width: int
+    learner: str
+    metric: str
+    created: float
+    finished: float | None
+    episodes: int
+    cost: float | None
+    optimal_cost: float | None
+    optimal: bool | None
+    error: str | None
+
+
+class RunList(BaseModel):
+    runs: list[RunSummary]
+    total: int
+
+
+class Curve(BaseModel):
+    """The reward curve, possibly in bins (then each point is a bin's mean, min and max)."""
+
+    episodes: list[int] = Field(description="last episode (1-based) of each point")
+    returns: list[float] = Field(description="return (bin mean)")
+    low: list[float]
+    high: list[float]
+    seconds: list[float] = Field(description="wall time since training began, at the point")
+    binned: bool
+    total_episodes: int
+
+
+class LearnerInfo(BaseModel):
+    name: str
+    summary: str
+    explorations: list[str] = Field(description="the exploration rules it takes")
+    q_settings: bool = Field(description="takes alpha, gamma, init, temperature, epsilon ...")
+    defaults: dict[str, Any]
+
+
+class ServerInfo(BaseModel):
+    version: str
+    learners: list[LearnerInfo]
+    default_learner: str
+    inits: list[str]
+    metrics: list[str]
+    max_side: int
+    max_concurrent: int
+    max_queued: int
+    run_time_limit: float
+    robot: bool = Field(description="the robot exports are available")
+
+
+# --- checks -----------------------------------------------------------------------------------
+_LEGEND = set(".#@SG")
+
+
+def rows_of(grid: Grid) -> list[str]:
+    """The rows of ``grid`` as stored: ``.`` free, ``#`` blocked."""
+    chars = np.where(grid.blocked, "#", ".")
+    return ["".join(row) for row in chars]
+
+
+def cell_json(cell: tuple[int, int] | None) -> list[int] | None:
+    return None if cell is None else [int(cell[0]), int(cell[1])]
+
+
+def map_to_grid(body: MapIn, *, max_side: int, need_endpoints: bool, field: str = "map") -> Grid:
+    """Check a posted map and build its :class:`Grid`; raise :class:`FieldError` if wrong."""
+    rows = body.map
+    height, width = len(rows), len(rows[0])
+    if height > max_side or width > max_side:
+        raise FieldError(
+            ("body", field),
+            f"the map is {height}x{width}; this server takes maps up to {max_side}x{max_side}",
+        )
+    starts: list[tuple[int, int]] = []
+    goals: list[tuple[int, int]] = []
+    for index, row in enumerate(rows):
+        if len(row) != width:
+            raise FieldError(
+                ("body", field, index),
+                f"ragged map: row {index} has {len(row)} cells, row 0 has {width}",
+            )
+        bad = set(row) - _LEGEND
+        if bad:
+            char = min(bad)
+            raise FieldError(
+                ("body", field, index),
+                f"row {index}, column {row.index(char)}: unknown character {char!r} "
+                "(use '.' free, '#' or '@' blocked, 'S' start, 'G' goal)",
+            )
+        if "S" in row:
+            starts.extend((index, col) for col, ch in enumerate(row) if ch == "S")
+        if "G" in row:
+            goals.extend((index, col) for col, ch in enumerate(row) if ch == "G")
+    for name, found in (("S", starts), ("G", goals)):
+        if len(found) > 1:
+            raise FieldError(
+                ("body", field, found[1][0]), f"more than one {name!r} in the map: {found[:2]}"
+            )
+    codes = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(height, width)
+    blocked = (codes == ord("#")) | (codes == ord("@"))
+    endpoints = {}
+    for name, given, marked in (("start", body.start, starts), ("goal", body.goal, goals)):
+        if given is None:
+            endpoints[name] = marked[0] if marked else None
+            if endpoints[name] is None and need_endpoints:
+                raise FieldError(
+                    ("body", name), f"no {name}: give {name} as [row, col] or mark it in the map"
+                )
+            continue
+        cell = _cell(given, (height, width), name)
+        if blocked[cell]:
+            raise FieldError(("body", name), f"{name} {list(cell)} is on a blocked cell")
+        endpoints[name] = cell
+    return Grid(blocked, start=endpoints["start"], goal=endpoints["goal"])
+
+
+def _cell(value: Any, shape: tuple[int, int], name: str) -> tuple[int, int]:
+    if isinstance(value, list):
+        if len(value) != 2:
+            raise FieldError(("body", name), f"{name} must be [row, col], got {len(value)} numbers")
+        value = (value[0], value[1])
+    try:
+        return parse_cell(value, shape, what=name)
+    except InputError as exc:
+        raise FieldError(("body", name), str(exc)) from None

@@ -1,0 +1,363 @@
+"""The training worker: a separate process that trains the runs the server sends it.
+
+The server (:mod:`qpath.web.runner`) starts ``python -m qpath.web.worker FD`` with one end of a
+socket pair as file descriptor ``FD``. Messages are length-prefixed byte strings
+(:class:`multiprocessing.connection.Connection` ``send_bytes``/``recv_bytes``) holding JSON, or raw
+``.npz`` bytes; nothing is pickled. The server sends a job::
+
+    {"run_id", "rows", "start", "goal", "settings", "time_limit"}
+
+and the worker answers, for that job:
+
+* ``{"kind": "started"}`` when it begins (after its warm-up: compiling the kernels);
+* ``{"kind": "progress", "progress": {episodes, env_steps, seconds}, "curve", "path"}``, at most
+  a few times a second;
+* ``{"kind": "done", "result": {...}, "blobs": [names]}`` followed by one message of bytes per
+  name (``curves``, ``q_table``, ``policy``);
+* ``{"kind": "error", "message": "..."}`` if the training raised.
+
+The server cancels a run by terminating the process.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import math
+import os
+import signal
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .store import arrays_to_bytes
+
+__all__ = ["bin_curve", "decode", "encode", "serve_jobs", "train_settings"]
+
+log = logging.getLogger("qpath.web.worker")
+
+#: Most points of the live reward curve sent to the page.
+LIVE_CURVE_POINTS = 400
+#: Seconds between two progress messages.
+PROGRESS_INTERVAL = 0.25
+
+
+def encode(message: dict[str, Any]) -> bytes:
+    return json.dumps(message, separators=(",", ":")).encode()
+
+
+def decode(data: bytes) -> dict[str, Any]:
+    message = json.loads(data)
+    if not isinstance(message, dict):
+        raise ValueError("a worker message must be a JSON object")
+    return message
+
+
+def serve_jobs(conn: Connection) -> None:
+    """Train the jobs received on ``conn``, one at a time, until it closes."""
+    with contextlib.suppress(ValueError):  # not in the main thread (tests): keep the handler
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the server's to handle
+    try:
+        _warm_up()
+    except Exception:  # a broken learner shows up as each run's error instead
+        log.exception("worker warm-up failed")
+
+    def send(message: dict[str, Any], blobs: dict[str, bytes] | None = None) -> None:
+        conn.send_bytes(encode(message))
+        for data in (blobs or {}).values():
+            conn.send_bytes(data)
+
+    while True:
+        try:
+            job = decode(conn.recv_bytes())
+        except (EOFError, OSError):
+            return
+        try:
+            _run_job(job, send)
+        except (EOFError, OSError):
+            return
+        except Exception as exc:
+            with contextlib.suppress(OSError):
+                send({"kind": "error", "message": _one_line(exc)})
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) < 2000 else text[:1997] + "..."
+
+
+def _warm_up() -> None:
+    """Train once on a tiny map so numba's kernels are compiled before the first real run."""
+    from ..grid import Grid
+    from ..learn import LEARNERS, train
+
+    grid = Grid.empty(3, 3, start=(2, 0), goal=(0, 2))
+    for learner in LEARNERS:
+        train(grid, learner=learner, seed=0, max_episodes=3)
+
+
+def train_settings(settings: dict[str, Any]) -> dict[str, Any]:
+    """The keyword arguments for :func:`qpath.learn.train` from a run's stored settings."""
+    keys = (
+        "learner", "metric", "corner_cutting", "exploration", "alpha", "gamma", "temperature",
+        "epsilon", "init", "hit_penalty", "seed", "max_episodes", "max_env_steps",
+        "max_episode_steps",
+    )  # fmt: skip
+    return {key: settings[key] for key in keys if settings.get(key) is not None}
+
+
+def _run_job(job: dict[str, Any], send: Callable[..., None]) -> None:
+    from ..grid import Grid
+    from ..learn import train
+    from ..plan import shortest_path
+
+    send({"kind": "started"})  # the time limit counts from here, not from the warm-up
+    rows = job["rows"]
+    blocked = np.array([[ch == "#" for ch in row] for row in rows], dtype=bool)
+    grid = Grid(blocked, start=tuple(job["start"]), goal=tuple(job["goal"]))
+    kwargs = train_settings(job["settings"])
+    optimal = shortest_path(
+        grid,
+        metric=kwargs.get("metric", "octile"),
+        corner_cutting=kwargs.get("corner_cutting", False),
+    )
+    reporter = _Reporter(
+        grid, kwargs.get("metric", "octile"), kwargs.get("corner_cutting", False), send
+    )
+    result = train(grid, **kwargs, time_limit=job["time_limit"], progress=reporter)
+    summary, blobs = _pack_result(grid, result, optimal)
+    blobs = {name: data for name, data in blobs.items() if data is not None}
+    send({"kind": "done", "result": summary, "blobs": list(blobs)}, blobs)
+
+
+class _Reporter:
+    """The ``progress`` callback: throttled progress messages to the server.
+
+    Besides the counters it sends the reward curve so far and the current greedy path. The
+    learner's ``progress(episodes, env_steps, seconds)`` callback does not hand those over, so
+    until it does (see :func:`_peek_training`), they are read from the training loop that calls
+    back: if that ever fails, the page still gets the counters, and the curve and the path at
+    the end.
+    """
+
+    def __init__(self, grid, metric: str, corner_cutting: bool, send: Callable[..., None]):
+        self.grid = grid
+        self.metric = metric
+        self.corner_cutting = corner_cutting
+        self.send = send
+        self.last = 0.0
+        self.parent = os.getppid()
+
+    def __call__(self, episodes_done: int, env_steps: int, seconds: float, *_, **__) -> None:
+        if os.getppid() != self.parent:  # the server is gone: stop training for nobody
+            raise SystemExit(0)
+        now = time.monotonic()
+        if now - self.last < PROGRESS_INTERVAL:
+            return
+        self.last = now
+        progress = {
+            "episodes": int(episodes_done),
+            "env_steps": int(env_steps),
+            "seconds": float(seconds),
+        }
+        curve = path = None
+        try:
+            returns, elapsed, q_table = _peek_training(sys._getframe(1))
+            if returns is not None:
+                curve = bin_curve(returns, elapsed, LIVE_CURVE_POINTS)
+            if q_table is not None:
+                from ..learn import greedy_path
+
+                walk = greedy_path(
+                    q_table, self.grid, metric=self.metric, corner_cutting=self.corner_cutting
+                )
+                path = [[int(r), int(c)] for r, c in walk.path]
+        except Exception:  # the live extras are a nicety; never fail a training for them
+            curve = path = None
+        self.send({"kind": "progress", "progress": progress, "curve": curve, "path": path})
+
+
+def _peek_training(frame) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """The returns, cumulative seconds and Q-table so far, read from the learner's loop frame.
+
+    A stopgap until :func:`qpath.learn.train` hands a snapshot to its progress callback: the
+    loop calling back holds ``history`` (lists of per-chunk arrays ``returns`` / ``seconds``)
+    and ``run_chunk``, a closure over the Q learners' live table ``q``. Anything missing gives
+    ``None``; nothing is written.
+    """
+    local = frame.f_locals
+    returns = elapsed = q_table = None
+    history = local.get("history")
+    parts = getattr(history, "returns", None)
+    times = getattr(history, "seconds", None)
+    if isinstance(parts, list) and isinstance(times, list) and len(parts) == len(times):
+        returns = np.concatenate(parts) if parts else np.zeros(0)
+        elapsed = np.concatenate(times) if times else np.zeros(0)
+    chunk = local.get("run_chunk")
+    code, cells = getattr(chunk, "__code__", None), getattr(chunk, "__closure__", None)
+    if code is not None and cells is not None and "q" in code.co_freevars:
+        value = cells[code.co_freevars.index("q")].cell_contents
+        if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[1] == 8:
+            q_table = value
+    return returns, elapsed, q_table
+
+
+def bin_curve(
+    returns: np.ndarray, elapsed: np.ndarray, max_points: int
+) -> dict[str, list[float] | list[int] | bool | int]:
+    """The reward curve in at most ``max_points`` points (bins: mean, min, max).
+
+    ``elapsed`` is the wall time at the end of each episode (cumulative, as
+    :attr:`qpath.learn.TrainingResult.episode_seconds`).
+    """
+    returns = np.asarray(returns, dtype=np.float64).ravel()
+    elapsed = np.asarray(elapsed, dtype=np.float64).ravel()
+    total = returns.size
+    if elapsed.size != total:
+        elapsed = np.zeros(total)
+    if total <= max_points:
+        episodes = np.arange(1, total + 1)
+        return {
+            "episodes": episodes.tolist(),
+            "returns": _finite(returns),
+            "low": _finite(returns),
+            "high": _finite(returns),
+            "seconds": _finite(elapsed),
+            "binned": False,
+            "total_episodes": int(total),
+        }
+    edges = np.unique(np.linspace(0, total, max_points + 1).astype(np.int64))
+    starts, ends = edges[:-1], edges[1:]
+    sums = np.add.reduceat(returns, starts)
+    return {
+        "episodes": ends.tolist(),
+        "returns": _finite(sums / (ends - starts)),
+        "low": _finite(np.minimum.reduceat(returns, starts)),
+        "high": _finite(np.maximum.reduceat(returns, starts)),
+        "seconds": _finite(elapsed[ends - 1]),
+        "binned": True,
+        "total_episodes": int(total),
+    }
+
+
+def _finite(values: np.ndarray) -> list[float]:
+    """Floats for JSON: non-finite values become the nearest finite float."""
+    return np.nan_to_num(np.asarray(values, dtype=np.float64), nan=0.0).tolist()
+
+
+def _as_cells(grid, path) -> list[list[int]]:
+    out = []
+    for item in path if path is not None else []:
+        if isinstance(item, (int, np.integer)):
+            row, col = divmod(int(item), grid.width)
+        else:
+            row, col = int(item[0]), int(item[1])
+        out.append([row, col])
+    return out
+
+
+def _pack_result(grid, result, optimal) -> tuple[dict[str, Any], dict[str, bytes]]:
+    """The JSON result and the ``.npz`` blobs of a finished training."""
+    reached = bool(result.reached_goal)
+    cost = float(result.cost) if reached and result.cost is not None else None
+    if cost is not None and not math.isfinite(cost):
+        cost = None
+    optimal_cost = float(optimal.cost)
+    tolerance = 1e-9 * max(1.0, optimal_cost)
+    path = _as_cells(grid, result.path)
+    nodes = [grid.node(tuple(cell)) for cell in path]
+    summary = {
+        "cost": cost,
+        "optimal_cost": optimal_cost,
+        "optimal": bool(cost is not None and abs(cost - optimal_cost) <= tolerance),
+        "reached_goal": reached,
+        "cost_ratio": (cost / optimal_cost if optimal_cost > 0 else 1.0)
+        if cost is not None
+        else None,
+        "path": path,
+        "nodes": nodes,
+        "optimal_path": [[int(r), int(c)] for r, c in optimal.path],
+        "optimal_nodes": [int(n) for n in optimal.nodes],
+        "episodes": int(result.episodes),
+        "env_steps": int(result.env_steps),
+        "train_seconds": float(result.train_seconds),
+        "stop_reason": str(result.stop_reason),
+        "converged": bool(result.converged),
+        "learner": str(result.learner),
+        "settings": _jsonable(result.settings),
+    }
+    curves = arrays_to_bytes(
+        returns=np.asarray(result.episode_returns, dtype=np.float64),
+        lengths=np.asarray(result.episode_lengths, dtype=np.int64),
+        hits=np.asarray(result.episode_hits, dtype=np.int64),
+        elapsed=np.asarray(result.episode_seconds, dtype=np.float64),
+    )
+    q_table = arrays_to_bytes(q_table=np.asarray(result.q_table, dtype=np.float64))
+    blobs = {"curves": curves, "q_table": q_table, "policy": _policy_bytes(result, grid)}
+    return summary, blobs
+
+
+def _policy_bytes(result, grid) -> bytes | None:
+    """The policy ``.npz`` as bytes (written by :func:`qpath.policy.save_policy`)."""
+    try:
+        from ..policy import save_policy
+    except ImportError:  # pragma: no cover - the policy module is part of the core
+        return None
+    with tempfile.TemporaryDirectory(prefix="qpath-policy-") as folder:
+        target = Path(folder) / "policy.npz"
+        save_policy(target, result, grid)
+        return target.read_bytes()
+
+
+def _jsonable(value: Any) -> Any:
+    """``value`` with numpy scalars and arrays, tuples and non-finite floats made JSON-safe."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return _jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return str(value)
+
+
+def robot_table_bytes(variant: str, seed: int) -> bytes:
+    """The robot's binary table (:mod:`qpath.robot.table`) learned for ``variant`` and ``seed``."""
+    from ..robot.train import train_table
+
+    return train_table(variant, seed=seed).table.to_bytes()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m qpath.web.worker FD``: serve jobs on the connected socket ``FD``.
+
+    ``python -m qpath.web.worker --robot-table VARIANT SEED`` writes that robot table's bytes
+    to standard output instead (the server runs it in a process of its own).
+    """
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) == 3 and args[0] == "--robot-table" and args[2].isdigit():
+        sys.stdout.buffer.write(robot_table_bytes(args[1], int(args[2])))
+        sys.stdout.buffer.flush()
+        return 0
+    if len(args) != 1 or not args[0].isdigit():
+        print("usage: python -m qpath.web.worker FD (started by qpath serve)", file=sys.stderr)
+        return 2
+    logging.basicConfig(level=logging.WARNING, format="qpath worker: %(message)s")
+    serve_jobs(Connection(int(args[0])))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

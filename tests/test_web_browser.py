@@ -1,0 +1,251 @@
+"""The page in a real browser: draw, train, watch the path and the curve, reload, reopen.
+
+Driven by Playwright with Debian's Chromium (``/usr/bin/chromium``; never a downloaded browser).
+Skipped when either is missing. Screenshots go to ``test-artifacts/`` at the repository root.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("fastapi")
+uvicorn = pytest.importorskip("uvicorn")
+sync_api = pytest.importorskip("playwright.sync_api")
+
+from qpath.web.app import create_app  # noqa: E402
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+if not CHROMIUM.exists():
+    pytest.skip(f"{CHROMIUM} is not installed (apt-get install chromium)", allow_module_level=True)
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server_url(tmp_path_factory):
+    """The app under uvicorn on a free loopback port, in a thread of this process."""
+    db = tmp_path_factory.mktemp("browser") / "page.db"
+    app = create_app(db, max_concurrent=2, run_time_limit=30, max_side=512)
+    port = _free_port()
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="error"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 30
+    while not server.started:
+        assert time.monotonic() < deadline and thread.is_alive(), "the server did not start"
+        time.sleep(0.05)
+    yield f"http://127.0.0.1:{port}"
+    server.should_exit = True
+    thread.join(20)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as playwright:
+        launched = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        yield launched
+        launched.close()
+
+
+@pytest.fixture
+def page(browser, server_url):
+    context = browser.new_context(viewport={"width": 1440, "height": 960})
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    # the page must load nothing from elsewhere
+    outside: list[str] = []
+    page.on(
+        "request",
+        lambda r: outside.append(r.url) if not r.url.startswith((server_url, "blob:")) else None,
+    )
+    page.goto(server_url + "/")
+    page.wait_for_function("() => state.info !== null")
+    yield page
+    context.close()
+    assert not errors, errors
+    assert not outside, outside
+
+
+def shot(page, name: str) -> None:
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
+
+
+class MapCanvas:
+    """Pointer gestures on the map canvas, in cells."""
+
+    def __init__(self, page, height: int, width: int) -> None:
+        self.page = page
+        self.box = page.locator("#map").bounding_box()
+        self.height, self.width = height, width
+
+    def at(self, row: int, col: int) -> tuple[float, float]:
+        return (
+            self.box["x"] + (col + 0.5) * self.box["width"] / self.width,
+            self.box["y"] + (row + 0.5) * self.box["height"] / self.height,
+        )
+
+    def drag(self, start: tuple[int, int], end: tuple[int, int]) -> None:
+        self.page.mouse.move(*self.at(*start))
+        self.page.mouse.down()
+        self.page.mouse.move(*self.at(*end), steps=10)
+        self.page.mouse.up()
+
+    def click(self, row: int, col: int) -> None:
+        self.page.mouse.click(*self.at(row, col))
+
+
+def curve_pixels(page, selector: str) -> int:
+    """How many pixels of the chart have the curve's blue."""
+    return page.evaluate(
+        """(sel) => {
+            const c = document.querySelector(sel);
+            const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+            let n = 0;
+            for (let i = 0; i < d.length; i += 4) {
+                if (Math.abs(d[i] - 63) < 40 && Math.abs(d[i + 1] - 119) < 40
+                    && Math.abs(d[i + 2] - 192) < 40 && d[i + 3] > 100) n++;
+            }
+            return n;
+        }""",
+        selector,
+    )
+
+
+def test_draw_train_see_path_and_curve_then_reload_and_reopen(page, server_url):
+    page.fill("#rows", "8")
+    page.fill("#cols", "10")
+    page.click("#resize")
+    canvas = MapCanvas(page, 8, 10)
+    canvas.drag((1, 4), (6, 4))  # a wall across the straight line
+    canvas.drag((6, 5), (6, 7))
+    page.click('label.tool:has(input[value="start"])')
+    canvas.click(4, 1)
+    page.click('label.tool:has(input[value="goal"])')
+    canvas.click(3, 8)
+    drawn = page.evaluate("() => ({rows: rows(), start: state.start, goal: state.goal})")
+    assert drawn["start"] == [4, 1] and drawn["goal"] == [3, 8]
+    assert [row[4] for row in drawn["rows"][1:7]] == ["#"] * 6
+    assert drawn["rows"][6][5:8] == "###"
+    shot(page, "web-1-drawn")
+
+    page.select_option("#learner", "q")
+    page.fill("#seed", "2")
+    page.click("#train")
+    page.wait_for_selector("#run-status.done", timeout=60_000)
+    page.wait_for_function("() => charts.curve !== null && state.overlay.learned !== null")
+    run_id = page.evaluate("() => state.runId")
+
+    verdict = page.locator("#verdict")
+    assert "optimal" in verdict.inner_text()
+    learned = page.evaluate("() => state.overlay.learned")
+    assert learned[0] == [4, 1] and learned[-1] == [3, 8]
+    assert all(drawn["rows"][r][c] == "." for r, c in learned)
+    assert page.locator("#stat-cost").inner_text() == page.locator("#stat-optimal").inner_text()
+    assert curve_pixels(page, "#chart-episodes") > 20
+    assert curve_pixels(page, "#chart-time") > 5
+    green = page.evaluate(
+        """() => {
+            const c = document.getElementById("map");
+            const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+            let n = 0;
+            for (let i = 0; i < d.length; i += 4) if (d[i] < 60 && d[i+1] > 120 && d[i+2] < 90) n++;
+            return n;
+        }"""
+    )
+    assert green > 100, "the learned path is drawn in green"
+    labels = page.locator("#downloads a").all_inner_texts()
+    assert {"policy .npz", "map figure .png", "reward figure .png"} <= set(labels)
+    shot(page, "web-2-trained")
+
+    page.reload()
+    page.wait_for_function("() => state.info !== null")
+    row = page.locator(f'#runs tr[data-id="{run_id}"]')
+    row.wait_for()
+    assert "done" in row.inner_text()
+    # the hash reopens the run by itself; opening it from the list works as well
+    page.evaluate("() => { state.runId = null; resetRunCard(null); clearOverlay(); }")
+    row.locator("button.open").click()
+    page.wait_for_selector("#run-status.done")
+    page.wait_for_function("() => state.overlay.learned !== null && charts.curve !== null")
+    assert page.evaluate("() => state.overlay.learned") == learned
+    assert page.evaluate("() => rows()") == drawn["rows"]
+    shot(page, "web-3-reopened")
+
+
+def test_generate_upload_save_and_cancel(page, server_url, tmp_path):
+    page.fill("#rows", "64")
+    page.fill("#cols", "64")
+    page.click("#resize")
+    page.select_option("#gen-kind", "maze")
+    page.fill("#gen-seed", "5")
+    page.click("#generate")
+    page.wait_for_function("() => state.height === 64 && state.blocked.some((v) => v === 1)")
+
+    # a pure random walk never converges: cancel it while it runs
+    page.select_option("#learner", "q")
+    page.select_option("#exploration", "epsilon")
+    page.fill("#epsilon", "1")
+    page.select_option("#init", "zero")
+    page.click("#train")
+    page.wait_for_selector("#run-status.running", timeout=30_000)
+    page.wait_for_function(
+        "() => Number(document.getElementById('stat-episodes').textContent.replace(/,/g, '')) > 0"
+    )
+    shot(page, "web-4-running")
+    page.click("#cancel")
+    page.wait_for_selector("#run-status.cancelled", timeout=10_000)
+
+    movingai = tmp_path / "corridor.map"
+    movingai.write_text("type octile\nheight 4\nwidth 6\nmap\n......\n.@@@@.\n.T..W.\n......\n")
+    page.set_input_files("#upload", str(movingai))
+    page.wait_for_function("() => state.height === 4 && state.width === 6")
+    assert page.evaluate("() => rows()") == ["......", ".####.", ".#..#.", "......"]
+    assert "swamp" in page.locator("#notice").inner_text()
+
+    page.fill("#map-name", "corridor")
+    page.click("#save-map")
+    page.locator("#maps tr", has_text="corridor").wait_for()
+    shot(page, "web-5-saved-map")
+
+
+def test_a_512_by_512_map_is_drawn_on_one_canvas(page):
+    page.fill("#rows", "512")
+    page.fill("#cols", "512")
+    page.click("#resize")
+    page.select_option("#gen-kind", "random")
+    page.click("#generate")
+    page.wait_for_function("() => state.height === 512 && state.width === 512")
+    assert page.locator("canvas#map").count() == 1
+    assert page.locator("#canvas-wrap *").count() == 1  # no DOM element per cell
+    began = time.monotonic()
+    MapCanvas(page, 512, 512).drag((10, 10), (200, 300))
+    assert time.monotonic() - began < 5
+    assert page.evaluate("() => state.blocked.length") == 512 * 512
+    page.click("#train")
+    page.wait_for_selector("#run-status.done", timeout=60_000)
+    page.wait_for_function("() => state.overlay.learned !== null")
+    shot(page, "web-6-512")
