@@ -42,8 +42,9 @@ examples:
   qpath solve examples/paper-10x10.txt --learner q --alpha 0.99 --gamma 0.9 --init random
   qpath solve examples/paper-10x10.txt --metric steps --seed 3 --json
   qpath solve examples/paper-8x8.txt --save policy.npz --plot path.png
-  qpath solve examples/paper-10x10.txt --learner q --init random --demo demo.txt
-  qpath solve examples/paper-8x8.txt --learner q --demo-path "50 42 34 27 20 13 6"
+  qpath solve examples/paper-10x10.txt --learner q --init random \
+      --demo-path "30 20 11 12 13 24 35 36 37 38 39"
+  qpath solve examples/paper-10x10.txt --learner q --init random --demo examples/paper-10x10-demo.txt
 
 A demonstration (--demo FILE: one cell a line, node number or row,col, '#' comments, or a JSON
 list of cells; --demo-path "CELL CELL ...") is a path from the start to the goal shown to the

@@ -7,6 +7,10 @@ Learners (:data:`LEARNERS`, names used by the CLI):
 * ``dyna`` (the default, :data:`DEFAULT_LEARNER`) — Dyna-Q with D* Lite-style prioritized
   sweeping on the model learned from its own transitions.
 
+A learner may also be shown demonstrations (:class:`Demonstration`, :func:`parse_demo`,
+:func:`read_demo`; see :mod:`qpath.learn.demo`): paths checked on the map before training, whose
+transitions seed it and whose potential shapes its reward.
+
 Each learner sees the map only through a :class:`World` (size, start, goal, move costs, and the
 dynamics behind :func:`env_step`). Training stops when the greedy path is *proven* optimal from
 what the learner has seen (no referee involved), or at a limit.
@@ -17,6 +21,7 @@ what the learner has seen (no referee involved), or at a limit.
 ('converged', 6.0, 50, 6)
 """
 
+from .demo import DemoError, Demonstration, demo_from_cells, parse_demo, read_demo
 from .explore import EXPLORATIONS, Schedule
 from .result import STOP_REASONS, GreedyPath, TrainingResult, greedy_path
 from .train import DEFAULT_LEARNER, INITS, LEARNERS, LearnerSpec, initial_q, train, train_world
@@ -28,15 +33,20 @@ __all__ = [
     "INITS",
     "LEARNERS",
     "STOP_REASONS",
+    "DemoError",
+    "Demonstration",
     "GreedyPath",
     "LearnerSpec",
     "Schedule",
     "TrainingResult",
     "World",
+    "demo_from_cells",
     "env_step",
     "free_space_distance",
     "greedy_path",
     "initial_q",
+    "parse_demo",
+    "read_demo",
     "train",
     "train_world",
 ]

@@ -1,21 +1,39 @@
-"""The ``dyna`` learner: Dyna-Q with prioritized sweeping, D* Lite style, on the learned model.
+"""The ``dyna`` learner: a learned model, exploration in growing bounds, and sweeps on the model.
 
 Values are undiscounted costs to the goal, ``V(s) = min_a c_a + V(s')`` over the optimistic
-learned model of :mod:`.kernels` (an untried move lands where it would in free space). The
-planning sweeps are D* Lite's (Koenig & Likhachev 2002): ``g`` / ``rhs`` per state and one heap
-keyed ``[min(g, rhs) + h(robot, s) + km, min(g, rhs)]``, so a sweep only touches states that can
-matter for the robot's *current* position, and a sweep after a bump only repairs what the newly
-learned transition changes. A bump can only make values go up; such a state becomes
-under-consistent (``g < rhs``): its ``g`` is set to ``inf`` and it is expanded again, so increases
-are handled in one pass, never by counting up.
+learned model (the one of :mod:`.kernels`: a tried move goes where it went; an untried one lands
+where it would in free space unless a cell it needs is known to be blocked), so ``V(start)`` is
+a lower bound of the optimal cost. A *sweep* computes ``V`` in priority order, backwards from
+the goal and focused on the start (D* Lite's keys: A* with the obstacle-free distance to the
+start as heuristic), so it stops once ``V(start)`` is final and touches only states that can
+matter for it.
 
-An episode starts at the start and ends at the goal (or the step limit). The robot acts greedily
-on its current model (first best move in move order) and re-sweeps after each surprising
-transition. After each episode the robot is back at the start and the stop certificate is
-checked: the greedy path from the start uses only transitions the robot has actually made and
-its cost equals ``V(start)``. Since the model is optimistic, ``V(start)`` is a lower bound of the
-optimal cost, and a real path achieving it is optimal. ``V(start) = inf`` proves the goal
-unreachable.
+Exploration (Dyna's acting part). Every path through a cell ``s`` costs at least
+``f(s) = h(start, s) + h(s, goal)`` (``h`` the obstacle-free distance: it needs only the map
+size, the two endpoints and the move costs). A *round* with bound ``U`` is a depth-first walk of
+the robot from the start over every cell it can reach with ``f <= U``: at each cell it tries
+every move it does not already know the outcome of, orthogonal moves first (a bump into a cell
+proves the cell blocked, which settles every diagonal past it), into cells with ``f <= U``, and
+walks back the way it came when the cell is done. It never steps into the goal while exploring
+(that would end the episode). The walking is cheap: no planning per step, no sweep per bump.
+
+After the round every path of cost ``<= U`` runs through explored cells only, so the model is
+exact for it; a sweep gives ``V(start)``, and if ``V(start) <= U`` the model's best path from the
+start is a real, optimal path. The robot then walks it from the start to the goal, which ends
+the episode with every move of the path tried. Otherwise the next round explores a larger
+region: ``U = max(V(start), last U) * (1 + slack)``, the slack growing fourfold each round, so
+the number of rounds grows only with the log of how much longer than the straight line the
+path is. A round that never got next to the goal cannot contain a path, so it needs no sweep.
+``V(start) = inf`` proves the goal unreachable.
+
+Stop certificate (checked at the end of each episode): the greedy path from the start uses only
+transitions the robot has actually made and its cost equals ``V(start)``. In a grid world the
+robot needs one episode. Anything the model did not predict (possible only in a world that is
+not a grid) sends it back to exploring; if it loses its way back, it explores from where it is
+until the step limit ends the episode. If exploring takes more than half of an episode's step
+limit, the robot stops exploring for good and heads for the goal in every episode (a sweep
+focused on itself after every surprise, as D* Lite does it without the incremental repair): the
+certificate then holds after a few episodes instead of one.
 """
 
 from __future__ import annotations
@@ -23,241 +41,160 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..grid import MOVED
+from ..grid import HIT_OBSTACLE, MOVED
 from .kernels import (
     BLOCKED,
     CERT_TOL,
     CONVERGED,
+    FREE,
     OUT_OF_STEPS,
     RUNNING,
+    UNKNOWN,
     UNREACHABLE,
     distance,
     free_target,
-    heap_remove,
-    heap_set,
-    inferred_block,
-    model_target,
-    observe,
 )
 from .world import DELTA_COL, DELTA_ROW, env_step
 
+#: Exploration order of the moves at a cell: the four orthogonal ones first, so that a diagonal's
+#: corner cells are known before the diagonal is considered.
+ORDER = np.array([0, 2, 4, 6, 1, 3, 5, 7], dtype=np.int64)
+#: Phases of an episode: decide what to do next, explore a round, walk the start's path, walk
+#: back to the start.
+DECIDE, EXPLORE, WALK, RETURN, HEAD = 0, 1, 2, 3, 4
+#: The first round's bound is ``V(start) * (1 + FIRST_SLACK)``; the slack grows by
+#: ``SLACK_GROWTH`` with every round that does not certify.
+FIRST_SLACK = 0.05
+SLACK_GROWTH = 4.0
+#: ``bounds`` (float64[4]): the largest bound explored completely from the start, the next slack,
+#: the last round's bound, the slack's growth. ``state`` (int64[3]): the round number; whose
+#: values ``g`` holds (1: the current model's for the start, 2: for the robot where it last
+#: swept, 0: out of date); 1 once the robot heads straight for the goal in every episode.
+EXPLORED, SLACK, LAST, GROWTH = 0, 1, 2, 3
+ROUND, FRESH, HEADING = 0, 1, 2
+#: What the learner knows of a move, ``learned[s, a]``: never tried, tried and it went where it
+#: would in free space, tried and it did not (a hit, or it went elsewhere). The cell it ends in
+#: is not kept: for the model only "goes where free space says" matters.
+UNTRIED, WENT, FAILED = -1, 0, 1
+
 
 @nb.njit(cache=True)
-def _update_vertex(u, robot, g, rhs, heap, pos, key1, key2, meta, km, width, octile):
-    if g[u] != rhs[u]:
-        m = min(g[u], rhs[u])
-        heap_set(heap, pos, key1, key2, meta, u, m + distance(robot, u, width, octile) + km, m)
-    elif pos[u] >= 0:
-        heap_remove(heap, pos, key1, key2, meta, u)
+def sweep(
+    start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap, pos, key1,
+    learned, cell_known,
+):  # fmt: skip
+    """``V`` of the learned model, backwards from the goal in order of ``V(s) + h(start, s)``,
+    until ``V(start)`` is final. Returns the number of expansions.
 
-
-@nb.njit(cache=True)
-def _min_succ(u, width, height, move_cost, g, model_next, model_out, cell_known, corner_cutting):
-    best = np.inf
-    for a in range(8):
-        t = model_target(u, a, width, height, model_next, model_out, cell_known, corner_cutting)
-        if t >= 0:
-            v = move_cost[a] + g[t]
-            if v < best:
-                best = v
-    return best
-
-
-@nb.njit(cache=True)
-def compute_shortest_path(
-    robot,
-    exhaust,
-    goal,
-    width,
-    height,
-    move_cost,
-    octile,
-    corner_cutting,
-    g,
-    rhs,
-    heap,
-    pos,
-    key1,
-    key2,
-    meta,
-    fmeta,
-    model_next,
-    model_out,
-    cell_known,
-):
-    """D* Lite's ComputeShortestPath for the robot at ``robot``; ``exhaust`` empties the heap
-    (every state consistent: the full value field). Returns the number of expansions.
-
-    Written out in one function on purpose (the model look-up, the successor minimum and the
-    heap operations inline): numba's reference counting around nested calls that pass arrays
-    would cost several times the expansion itself.
+    ``g[s]`` is ``V(s)`` for every expanded state, ``inf`` for the rest (``g[start] = inf``:
+    the goal is unreachable in the model). Expansions follow D* Lite / A*: the states on every
+    optimal path from the start are expanded, so the greedy path from the start over ``g`` is
+    optimal. ``tentative`` (the best value found so far, also the heap's second key), ``heap``,
+    ``pos`` (place in the heap, ``-1`` never queued, ``-2`` expanded) and ``key1`` are scratch.
+    Written out in one function on purpose (model look-up and heap inline): numba's reference
+    counting around nested calls that pass arrays would cost more than the expansion itself.
     """
-    km = fmeta[0]
-    size = meta[0]
+    g[:] = np.inf
+    tentative[:] = np.inf
+    pos[:] = -1
+    tentative[goal] = 0.0
+    key1[goal] = distance(start, goal, width, octile)
+    heap[0] = goal
+    pos[goal] = 0
+    size = 1
     expansions = 0
-    work = np.empty(16, dtype=np.int64)
     while size > 0:
         u = heap[0]
-        k1 = key1[u]
-        k2 = key2[u]
-        if not exhaust:
-            m = min(g[robot], rhs[robot])
-            r1 = m + km
-            if not (k1 < r1 or (k1 == r1 and k2 < m) or rhs[robot] > g[robot]):
-                break
-        nw = 0
-        m = min(g[u], rhs[u])
-        n1 = m + distance(robot, u, width, octile) + km
-        if k1 < n1 or (k1 == n1 and k2 < m):
-            work[0] = u  # a stale key: re-key below
-            nw = 1
-        else:
-            expansions += 1
-            over = g[u] > rhs[u]
-            g_old = g[u]
-            g[u] = rhs[u] if over else np.inf
-            ur = u // width
-            uc = u - ur * width
-            for a in range(8):
-                # the predecessor w whose move a lands on u, if the model says it does
-                wr = ur - DELTA_ROW[a]
-                wc = uc - DELTA_COL[a]
-                if wr < 0 or wr >= height or wc < 0 or wc >= width:
+        pos[u] = -2  # expanded
+        size -= 1
+        if size > 0:  # the last entry to the root, sifted down
+            moved = heap[size]
+            m1 = key1[moved]
+            m2 = tentative[moved]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= size:
+                    break
+                c = heap[child]
+                if child + 1 < size:
+                    d = heap[child + 1]
+                    if key1[d] < key1[c] or (key1[d] == key1[c] and tentative[d] < tentative[c]):
+                        child += 1
+                        c = d
+                if key1[c] < m1 or (key1[c] == m1 and tentative[c] < m2):
+                    heap[i] = c
+                    pos[c] = i
+                    i = child
+                else:
+                    break
+            heap[i] = moved
+            pos[moved] = i
+        value = tentative[u]
+        g[u] = value
+        expansions += 1
+        if u == start:
+            break
+        ur = u // width
+        uc = u - ur * width
+        into_blocked = cell_known[u] == BLOCKED
+        for a in range(8):
+            # the predecessor w whose move a lands on u, if the model says it does
+            wr = ur - DELTA_ROW[a]
+            wc = uc - DELTA_COL[a]
+            if wr < 0 or wr >= height or wc < 0 or wc >= width:
+                continue
+            w = wr * width + wc
+            if pos[w] == -2 or cell_known[w] == BLOCKED:
+                continue
+            known = learned[w, a]
+            if known >= 0:
+                if known != WENT:
                     continue
-                w = wr * width + wc
-                known = model_next[w, a]
-                if known >= 0:
-                    if model_out[w, a] != MOVED or known != u:
-                        continue
-                elif cell_known[u] == BLOCKED:
+            elif into_blocked:
+                continue
+            elif not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
+                if cell_known[w + DELTA_COL[a]] == BLOCKED:
                     continue
-                elif not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
-                    if cell_known[w + DELTA_COL[a]] == BLOCKED:
-                        continue
-                    if cell_known[w + DELTA_ROW[a] * width] == BLOCKED:
-                        continue
-                if w != goal:
-                    if over:
-                        cand = move_cost[a] + g[u]
-                        if cand < rhs[w]:
-                            rhs[w] = cand
-                    elif rhs[w] == move_cost[a] + g_old:
-                        best = np.inf  # rhs(w) = min over w's modelled moves of c + g
-                        for b in range(8):
-                            t = free_target(w, b, width, height)
-                            kb = model_next[w, b]
-                            if kb >= 0:
-                                ok = model_out[w, b] == MOVED and kb == t
-                            else:
-                                ok = t >= 0 and cell_known[t] != BLOCKED
-                                if ok and not corner_cutting and DELTA_ROW[b] * DELTA_COL[b] != 0:
-                                    ok = (
-                                        cell_known[w + DELTA_COL[b]] != BLOCKED
-                                        and cell_known[w + DELTA_ROW[b] * width] != BLOCKED
-                                    )
-                            if ok:
-                                v = move_cost[b] + g[t]
-                                if v < best:
-                                    best = v
-                        rhs[w] = best
-                work[nw] = w
-                nw += 1
-            work[nw] = u
-            nw += 1
-        # UpdateVertex for every touched state, the heap operations written out
-        for j in range(nw):
-            v = work[j]
-            if g[v] != rhs[v]:
-                kk2 = min(g[v], rhs[v])
-                kk1 = kk2 + distance(robot, v, width, octile) + km
-                key1[v] = kk1
-                key2[v] = kk2
-                i = pos[v]
+                if cell_known[w + DELTA_ROW[a] * width] == BLOCKED:
+                    continue
+            cand = move_cost[a] + value
+            if cand < tentative[w]:
+                tentative[w] = cand
+                k1 = cand + distance(start, w, width, octile)
+                key1[w] = k1
+                i = pos[w]
                 if i < 0:
                     i = size
                     size += 1
-                while i > 0:
+                while i > 0:  # sift up (a key only ever decreases)
                     parent = (i - 1) >> 1
                     other = heap[parent]
-                    if kk1 < key1[other] or (kk1 == key1[other] and kk2 < key2[other]):
+                    if k1 < key1[other] or (k1 == key1[other] and cand < tentative[other]):
                         heap[i] = other
                         pos[other] = i
                         i = parent
                     else:
                         break
-                while True:
-                    child = 2 * i + 1
-                    if child >= size:
-                        break
-                    c = heap[child]
-                    if child + 1 < size:
-                        d = heap[child + 1]
-                        if key1[d] < key1[c] or (key1[d] == key1[c] and key2[d] < key2[c]):
-                            child += 1
-                            c = d
-                    if key1[c] < kk1 or (key1[c] == kk1 and key2[c] < kk2):
-                        heap[i] = c
-                        pos[c] = i
-                        i = child
-                    else:
-                        break
-                heap[i] = v
-                pos[v] = i
-            elif pos[v] >= 0:
-                i = pos[v]
-                size -= 1
-                pos[v] = -1
-                if i == size:
-                    continue
-                moved = heap[size]
-                kk1 = key1[moved]
-                kk2 = key2[moved]
-                while i > 0:
-                    parent = (i - 1) >> 1
-                    other = heap[parent]
-                    if kk1 < key1[other] or (kk1 == key1[other] and kk2 < key2[other]):
-                        heap[i] = other
-                        pos[other] = i
-                        i = parent
-                    else:
-                        break
-                while True:
-                    child = 2 * i + 1
-                    if child >= size:
-                        break
-                    c = heap[child]
-                    if child + 1 < size:
-                        d = heap[child + 1]
-                        if key1[d] < key1[c] or (key1[d] == key1[c] and key2[d] < key2[c]):
-                            child += 1
-                            c = d
-                    if key1[c] < kk1 or (key1[c] == kk1 and key2[c] < kk2):
-                        heap[i] = c
-                        pos[c] = i
-                        i = child
-                    else:
-                        break
-                heap[i] = moved
-                pos[moved] = i
-    meta[0] = size
+                heap[i] = w
+                pos[w] = i
     return expansions
 
 
 @nb.njit(cache=True)
-def _best_move(s, width, height, move_cost, g, model_next, model_out, cell_known, corner_cutting):
+def _best_move(s, width, height, move_cost, g, learned, cell_known, corner_cutting):
     """First move (in move order) minimising ``c + V(next)``: ``(move, next)`` or ``(-1, -1)``.
 
-    (:func:`~qpath.learn.kernels.model_target` written out: a leaf, see
-    :func:`compute_shortest_path`.)
+    (:func:`~qpath.learn.kernels.model_target` written out: a leaf, see :func:`sweep`.)
     """
     best = np.inf
     best_a = -1
     best_t = -1
     for a in range(8):
         t = free_target(s, a, width, height)
-        known = model_next[s, a]
+        known = learned[s, a]
         if known >= 0:
-            if model_out[s, a] != MOVED or known != t:
+            if known != WENT:
                 t = -1
         elif t >= 0 and (
             cell_known[t] == BLOCKED
@@ -283,12 +220,11 @@ def _best_move(s, width, height, move_cost, g, model_next, model_out, cell_known
 
 @nb.njit(cache=True)
 def certified(
-    start, goal, width, height, move_cost, g, rhs, model_next, model_out, cell_known,
-    corner_cutting, seen, stamp,
-):  # fmt: skip
+    start, goal, width, height, move_cost, g, learned, cell_known, corner_cutting, seen, stamp
+):
     """The stop certificate: the greedy path from ``start`` uses only observed moves, reaches the
     goal and its cost equals ``V(start)``."""
-    value = rhs[start]
+    value = g[start]
     if not value < np.inf:
         return False
     stamp[0] += 1
@@ -299,10 +235,8 @@ def certified(
         if seen[s] == mark:
             return False
         seen[s] = mark
-        a, t = _best_move(
-            s, width, height, move_cost, g, model_next, model_out, cell_known, corner_cutting
-        )
-        if a < 0 or model_next[s, a] < 0:
+        a, t = _best_move(s, width, height, move_cost, g, learned, cell_known, corner_cutting)
+        if a < 0 or learned[s, a] < 0:
             return False
         total += move_cost[a]
         s = t
@@ -310,23 +244,66 @@ def certified(
 
 
 @nb.njit(cache=True)
-def dyna_init(
-    start, goal, width, height, move_cost, octile, corner_cutting, g, rhs, heap, pos, key1, key2,
-    meta, fmeta, model_next, model_out, cell_known,
+def _mark_path(
+    start, goal, width, height, move_cost, g, learned, cell_known, corner_cutting, path_move, seen,
+    stamp,
 ):  # fmt: skip
-    """Initialise D* Lite (values ``inf``, goal 0) and sweep for the robot at ``start``."""
-    g[:] = np.inf
-    rhs[:] = np.inf
-    pos[:] = -1
-    meta[0] = 0
-    meta[1] = start
-    fmeta[0] = 0.0
-    rhs[goal] = 0.0
-    heap_set(heap, pos, key1, key2, meta, goal, distance(start, goal, width, octile), 0.0)
-    return compute_shortest_path(
-        start, False, goal, width, height, move_cost, octile, corner_cutting, g, rhs, heap, pos,
-        key1, key2, meta, fmeta, model_next, model_out, cell_known,
-    )  # fmt: skip
+    """Store the greedy path from ``start`` as ``path_move[s]`` (its move at each ``s`` on it).
+    Returns whether the path reaches the goal."""
+    stamp[0] += 1
+    mark = stamp[0]
+    s = start
+    while s != goal:
+        if seen[s] == mark:
+            return False
+        seen[s] = mark
+        a, t = _best_move(s, width, height, move_cost, g, learned, cell_known, corner_cutting)
+        if a < 0 or not g[t] < np.inf:
+            return False
+        path_move[s] = a
+        s = t
+    return True
+
+
+@nb.njit(cache=True, inline="always")
+def _record(s, a, s2, out, width, height, learned, cell_known, corner_cutting):
+    """:func:`~qpath.learn.kernels.observe`, inlined into the step loop (same model update)."""
+    t = free_target(s, a, width, height)
+    diagonal = DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
+    if out == HIT_OBSTACLE and t >= 0 and cell_known[t] == UNKNOWN:
+        # a bump proves the target blocked unless a diagonal may have hit a corner cell instead
+        corners_free = (
+            cell_known[s + DELTA_COL[a]] == FREE and cell_known[s + DELTA_ROW[a] * width] == FREE
+        )
+        if not diagonal or corner_cutting or corners_free:
+            cell_known[t] = BLOCKED
+    learned[s, a] = WENT if out == MOVED and s2 == t else FAILED
+    cell_known[s] = FREE
+    if 0 <= s2 < cell_known.shape[0]:
+        cell_known[s2] = FREE
+    if out == MOVED and diagonal and not corner_cutting and s2 == t:
+        cell_known[s + DELTA_COL[a]] = FREE
+        cell_known[s + DELTA_ROW[a] * width] = FREE
+
+
+@nb.njit(cache=True, inline="always")
+def _known_outcome(u, a, t, width, learned, cell_known, corner_cutting):
+    """What the learner knows of move ``a`` from ``u`` to ``t`` (``t`` inside the map): ``1`` it
+    moves (tried, or ``t`` and the corner cells it passes are known free), ``-1`` it fails
+    (tried, or ``t`` / a corner cell is known blocked), ``0`` unknown."""
+    known = learned[u, a]
+    if known >= 0:
+        return 1 if known == WENT else -1
+    target = cell_known[t]
+    if target == BLOCKED:
+        return -1
+    if not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
+        side1 = cell_known[u + DELTA_COL[a]]
+        side2 = cell_known[u + DELTA_ROW[a] * width]
+        if side1 == BLOCKED or side2 == BLOCKED:
+            return -1
+        return 1 if target == FREE and side1 == FREE and side2 == FREE else 0
+    return 1 if target == FREE else 0
 
 
 @nb.njit(cache=True)
@@ -342,21 +319,22 @@ def dyna_chunk(
     octile,
     corner_cutting,
     g,
-    rhs,
+    tentative,
     heap,
     pos,
     key1,
-    key2,
-    meta,
-    fmeta,
-    model_next,
-    model_out,
+    learned,
     cell_known,
-    cand_s,
-    cand_a,
-    cand_old,
     seen,
     stamp,
+    path_move,
+    through,
+    visit,
+    stack,
+    stack_move,
+    stack_next,
+    state,
+    bounds,
     max_episode_steps,
     step_budget,
     episode_budget,
@@ -367,8 +345,12 @@ def dyna_chunk(
 ):
     """Run up to ``episode_budget`` dyna episodes. Returns ``(episodes, env_steps, status)``.
 
-    ``counters[0]`` accumulates sweep expansions, ``counters[1]`` surprising transitions.
+    ``state`` / ``bounds`` carry the rounds over chunks (see :data:`EXPLORED`, :data:`ROUND`);
+    ``counters``: sweep expansions, surprising transitions, sweeps, exploration rounds. Every
+    step of every phase is written out here (one :func:`env_step` per step, no nested call that
+    passes arrays on the way: see :func:`sweep`).
     """
+    offset = DELTA_ROW * width + DELTA_COL
     steps = 0
     episodes = 0
     status = RUNNING
@@ -380,126 +362,210 @@ def dyna_chunk(
         walked = 0.0
         hits = 0
         length = 0
+        depth = 0  # the exploration stack (EXPLORE) or the path walked so far (WALK, RETURN)
+        phase = DECIDE
+        bound = 0.0
+        rooted = False  # this round started at the start
+        touched = False  # ... reached a cell with a move into the goal not known to fail
+        deferred = False  # ... left out a move into a cell past the bound
+        if state[HEADING] == 1:
+            phase = HEAD
         while robot != goal and length < max_episode_steps and steps < step_budget:
-            a, t = _best_move(
-                robot, width, height, move_cost, g, model_next, model_out, cell_known,
-                corner_cutting,
-            )  # fmt: skip
-            if a < 0 or not g[t] < np.inf:
-                status = UNREACHABLE
-                break
+            if phase != HEAD and phase != WALK and 2 * length >= max_episode_steps:
+                # exploring does not fit into an episode: from now on head for the goal
+                state[HEADING] = 1
+                state[FRESH] = 0
+                phase = HEAD
+            if phase == HEAD:
+                if state[FRESH] == 0:
+                    counters[0] += sweep(
+                        robot, goal, width, height, move_cost, octile, corner_cutting, g,
+                        tentative, heap, pos, key1, learned, cell_known,
+                    )  # fmt: skip
+                    counters[2] += 1
+                    state[FRESH] = 1 if robot == start else 2  # 2: values for the robot
+                    if not g[robot] < np.inf:
+                        if robot == start:
+                            status = UNREACHABLE
+                        break  # (a robot elsewhere has lost its way: the episode is over)
+                a, t = _best_move(
+                    robot, width, height, move_cost, g, learned, cell_known, corner_cutting
+                )
+                if a < 0:  # cannot happen with values for the robot; be safe
+                    break
+                s2, out = env_step(next_node, outcome, queried, robot, a)
+                length += 1
+                steps += 1
+                walked += move_cost[a]
+                if out != MOVED:
+                    hits += 1
+                if learned[robot, a] < 0:
+                    _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
+                if not (out == MOVED and s2 == t):
+                    counters[1] += 1
+                    state[FRESH] = 0
+                robot = s2
+                continue
+            if phase == DECIDE:
+                if state[FRESH] == 1 and not g[start] < np.inf:
+                    status = UNREACHABLE
+                    break
+                if (
+                    robot == start
+                    and state[FRESH] == 1
+                    and g[start] <= bounds[EXPLORED]
+                    and _mark_path(
+                        start, goal, width, height, move_cost, g, learned, cell_known,
+                        corner_cutting, path_move, seen, stamp,
+                    )
+                ):  # fmt: skip
+                    phase = WALK  # the explored region proves the start's path optimal
+                    depth = 0
+                    continue
+                value = g[start] if g[start] < np.inf else 0.0
+                bound = max(value, bounds[LAST]) * (1.0 + bounds[SLACK])
+                bounds[SLACK] *= bounds[GROWTH]
+                bounds[LAST] = bound
+                state[ROUND] += 1
+                counters[3] += 1
+                rooted = robot == start
+                touched = False
+                deferred = False
+                stack[0] = robot
+                stack_next[0] = 0
+                visit[robot] = state[ROUND]
+                depth = 1
+                phase = EXPLORE
+            if phase == EXPLORE:
+                u = robot
+                ur = u // width
+                uc = u - ur * width
+                k = stack_next[depth - 1]
+                a = -1
+                t = -1
+                while k < 8:
+                    b = ORDER[k]
+                    k += 1
+                    r2 = ur + DELTA_ROW[b]
+                    c2 = uc + DELTA_COL[b]
+                    if r2 < 0 or r2 >= height or c2 < 0 or c2 >= width:
+                        continue
+                    t = u + offset[b]
+                    known = _known_outcome(u, b, t, width, learned, cell_known, corner_cutting)
+                    if known < 0:
+                        continue
+                    if t == goal:
+                        touched = True
+                        continue
+                    if through[t] > bound:
+                        deferred = True
+                        continue
+                    if known > 0 and visit[t] == state[ROUND]:
+                        continue
+                    a = b
+                    break
+                stack_next[depth - 1] = k
+                back = a < 0
+                if back:  # every move of u is done: back where it came from
+                    if depth == 1:  # the round is over
+                        if rooted:
+                            bounds[EXPLORED] = bound
+                        if touched or not deferred or not rooted:
+                            counters[0] += sweep(
+                                start, goal, width, height, move_cost, octile, corner_cutting,
+                                g, tentative, heap, pos, key1, learned, cell_known,
+                            )  # fmt: skip
+                            counters[2] += 1
+                            state[FRESH] = 1
+                        phase = DECIDE
+                        continue
+                    a = (stack_move[depth - 1] + 4) & 7
+                    t = stack[depth - 2]
+                s2, out = env_step(next_node, outcome, queried, robot, a)
+                length += 1
+                steps += 1
+                walked += move_cost[a]
+                if out != MOVED:
+                    hits += 1
+                if learned[robot, a] < 0:
+                    _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
+                if out == MOVED and s2 == t:
+                    if back:
+                        depth -= 1
+                    else:  # a cell visited before in this round is left again at once
+                        stack[depth] = t
+                        stack_move[depth] = a
+                        stack_next[depth] = 8 if visit[t] == state[ROUND] else 0
+                        visit[t] = state[ROUND]
+                        depth += 1
+                    robot = t
+                    continue
+                counters[1] += 1
+                state[FRESH] = 0
+                if back or s2 != robot:  # the way back is lost: a new round from here
+                    robot = s2
+                    phase = DECIDE
+                continue
+            if phase == WALK:
+                a = path_move[robot]
+                t = free_target(robot, a, width, height)
+            elif depth == 0:  # RETURN, at the start again
+                phase = DECIDE
+                continue
+            else:  # RETURN: retrace the path walked so far
+                a = (stack_move[depth - 1] + 4) & 7
+                t = free_target(robot, a, width, height)
             s2, out = env_step(next_node, outcome, queried, robot, a)
             length += 1
             steps += 1
             walked += move_cost[a]
             if out != MOVED:
                 hits += 1
+            if learned[robot, a] < 0:
+                _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
             if out == MOVED and s2 == t:
-                if model_next[robot, a] < 0:
-                    observe(
-                        robot, a, s2, out, width, height, model_next, model_out, cell_known,
-                        corner_cutting,
-                    )  # fmt: skip
-                robot = s2
+                if phase == WALK:
+                    stack_move[depth] = a
+                    depth += 1
+                else:
+                    depth -= 1
+                robot = t
                 continue
-            # a surprise: collect the moves whose modelled outcome may change, with their targets
-            cand_s[0] = robot
-            cand_a[0] = a
-            cand_old[0] = t
-            nc = 1
-            x = inferred_block(robot, a, s2, out, width, height, cell_known, corner_cutting)
-            if x >= 0:
-                for b in range(8):  # every other move into the newly blocked cell
-                    w = free_target(x, (b + 4) & 7, width, height)
-                    if w < 0 or (w == robot and b == a):
-                        continue
-                    old = model_target(
-                        w, b, width, height, model_next, model_out, cell_known, corner_cutting
-                    )
-                    if old >= 0:
-                        cand_s[nc] = w
-                        cand_a[nc] = b
-                        cand_old[nc] = old
-                        nc += 1
-                if not corner_cutting:  # diagonal moves that pass the newly blocked cell
-                    xr = x // width
-                    xc = x - xr * width
-                    for b in range(1, 8, 2):
-                        for side in range(2):
-                            ur = xr if side == 0 else xr - DELTA_ROW[b]
-                            uc = xc - DELTA_COL[b] if side == 0 else xc
-                            if ur < 0 or ur >= height or uc < 0 or uc >= width:
-                                continue
-                            u = ur * width + uc
-                            old = model_target(
-                                u, b, width, height, model_next, model_out, cell_known,
-                                corner_cutting,
-                            )  # fmt: skip
-                            if old >= 0 and old != x:
-                                cand_s[nc] = u
-                                cand_a[nc] = b
-                                cand_old[nc] = old
-                                nc += 1
-            observe(
-                robot, a, s2, out, width, height, model_next, model_out, cell_known, corner_cutting
-            )
+            # not what the model said: new values; back to the start, or lost
             counters[1] += 1
-            fmeta[0] += distance(meta[1], s2, width, octile)
-            meta[1] = s2
-            km = fmeta[0]
-            for i in range(nc):
-                u = cand_s[i]
-                b = cand_a[i]
-                old = cand_old[i]
-                if (
-                    model_target(
-                        u, b, width, height, model_next, model_out, cell_known, corner_cutting
-                    )
-                    == old
-                ):
-                    continue
-                if u != goal and rhs[u] == move_cost[b] + g[old]:
-                    rhs[u] = _min_succ(
-                        u, width, height, move_cost, g, model_next, model_out, cell_known,
-                        corner_cutting,
-                    )  # fmt: skip
-                _update_vertex(u, s2, g, rhs, heap, pos, key1, key2, meta, km, width, octile)
-            robot = s2
-            counters[0] += compute_shortest_path(
-                robot, False, goal, width, height, move_cost, octile, corner_cutting, g, rhs,
-                heap, pos, key1, key2, meta, fmeta, model_next, model_out, cell_known,
+            counters[0] += sweep(
+                start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap,
+                pos, key1, learned, cell_known,
             )  # fmt: skip
+            counters[2] += 1
+            state[FRESH] = 1
+            if phase == WALK and s2 == robot:
+                phase = RETURN
+            else:
+                robot = s2
+                phase = DECIDE
         out_return[episodes] = -walked
         out_length[episodes] = length
         out_hits[episodes] = hits
         episodes += 1
         if status == UNREACHABLE:
             break
-        # back at the start: re-sweep for it and check the certificate
-        fmeta[0] += distance(meta[1], start, width, octile)
-        meta[1] = start
-        counters[0] += compute_shortest_path(
-            start, False, goal, width, height, move_cost, octile, corner_cutting, g, rhs, heap,
-            pos, key1, key2, meta, fmeta, model_next, model_out, cell_known,
-        )  # fmt: skip
-        if not rhs[start] < np.inf:  # the optimistic model has no way out: proven unreachable
+        if state[FRESH] != 1:
+            counters[0] += sweep(
+                start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap,
+                pos, key1, learned, cell_known,
+            )  # fmt: skip
+            counters[2] += 1
+            state[FRESH] = 1
+        if not g[start] < np.inf:
             status = UNREACHABLE
             break
         if certified(
-            start, goal, width, height, move_cost, g, rhs, model_next, model_out, cell_known,
-            corner_cutting, seen, stamp,
+            start, goal, width, height, move_cost, g, learned, cell_known, corner_cutting, seen,
+            stamp,
         ):  # fmt: skip
-            # the full field may break a tie differently: certify again on it
-            counters[0] += compute_shortest_path(
-                start, True, goal, width, height, move_cost, octile, corner_cutting, g, rhs,
-                heap, pos, key1, key2, meta, fmeta, model_next, model_out, cell_known,
-            )  # fmt: skip
-            if certified(
-                start, goal, width, height, move_cost, g, rhs, model_next, model_out, cell_known,
-                corner_cutting, seen, stamp,
-            ):  # fmt: skip
-                status = CONVERGED
-                break
+            status = CONVERGED
+            break
         if steps >= step_budget:
             status = OUT_OF_STEPS
             break
@@ -507,29 +573,43 @@ def dyna_chunk(
 
 
 @nb.njit(cache=True)
-def dyna_q_table(width, height, move_cost, g, model_next, model_out, cell_known, corner_cutting):
-    """``q[s, a] = -(c_a + V(s'))`` in the learned model; a known hit stays at ``s``."""
-    n = width * height
-    q = np.empty((n, 8))
-    for s in range(n):
-        for a in range(8):
-            t = free_target(s, a, width, height)
-            known = model_next[s, a]
-            if known >= 0:
-                if model_out[s, a] != MOVED or known != t:
+def through_bounds(start, goal, width, height, octile):
+    """``f(s) = h(start, s) + h(s, goal)`` for every cell: no path through ``s`` costs less."""
+    f = np.empty(width * height)
+    for s in range(width * height):
+        f[s] = distance(start, s, width, octile) + distance(s, goal, width, octile)
+    return f
+
+
+@nb.njit(cache=True)
+def dyna_q_table(width, height, move_cost, g, learned, cell_known, corner_cutting):
+    """``q[s, a] = -(c_a + V(s'))`` in the learned model; a known hit stays at ``s``.
+
+    ``V`` is what the last sweep computed (``inf`` where it did not reach): its first argmax from
+    the start is the greedy path of the learner, the only part the stop certificate is about.
+    """
+    q = np.empty((width * height, 8))
+    offset = DELTA_ROW * width + DELTA_COL
+    for row in range(height):
+        for col in range(width):
+            s = row * width + col
+            stay = g[s]
+            for a in range(8):
+                r2 = row + DELTA_ROW[a]
+                c2 = col + DELTA_COL[a]
+                t = s + offset[a]
+                known = learned[s, a]
+                if r2 < 0 or r2 >= height or c2 < 0 or c2 >= width:
                     t = -1
-            elif t >= 0 and (
-                cell_known[t] == BLOCKED
-                or (
-                    not corner_cutting
-                    and DELTA_ROW[a] != 0
-                    and DELTA_COL[a] != 0
-                    and (
-                        cell_known[s + DELTA_COL[a]] == BLOCKED
-                        or cell_known[s + DELTA_ROW[a] * width] == BLOCKED
-                    )
-                )
-            ):
-                t = -1
-            q[s, a] = -(move_cost[a] + (g[t] if t >= 0 else g[s]))
+                elif known >= 0:
+                    if known != WENT:
+                        t = -1
+                elif cell_known[t] == BLOCKED:
+                    t = -1
+                elif not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
+                    side1 = cell_known[s + DELTA_COL[a]]
+                    side2 = cell_known[s + DELTA_ROW[a] * width]
+                    if side1 == BLOCKED or side2 == BLOCKED:
+                        t = -1
+                q[s, a] = -(move_cost[a] + (g[t] if t >= 0 else stay))
     return q

@@ -21,6 +21,9 @@ takes sqrt 2 time units). Then ``Q*(s, a) = gamma ** (c_a + d(s') - 1)`` and the
 both metrics; under ``steps`` every ``c`` is 1 and this is the paper's scheme (goal reward 1,
 discount ``gamma``). Update (eq. 2): ``Q <- (1 - alpha) Q + alpha (r + gamma**c max Q(s'))``;
 the goal is terminal (value 0).
+
+Demonstrations (:mod:`.demo`) are transitions the learner is told: :func:`replay_transitions`
+replays them backwards with the same update, before the first episode and after every episode.
 """
 
 from __future__ import annotations
@@ -44,6 +47,8 @@ SQRT2 = math.sqrt(2.0)
 CERT_TOL = 1e-9
 #: Heuristic shrink factor: keeps the float heuristic strictly consistent.
 H_SCALE = 1.0 - 1e-12
+#: A replay of the demonstrations stops when no value moved by more than this.
+REPLAY_TOL = 1e-15
 
 
 # --- geometry and the learned model -------------------------------------------------------------
@@ -322,6 +327,45 @@ def _unit(x):
 
 
 @nb.njit(cache=True)
+def replay_transitions(
+    q, wstamp, transitions, bounds, goal, disc, goal_reward, alpha, passes, boost
+):
+    """Replay each block ``bounds[d] .. bounds[d + 1]`` of known legal ``(state, move,
+    next_state)`` rows backwards with the Q update (eq. 2), for up to ``passes`` passes or until
+    no value moves by more than :data:`REPLAY_TOL`, each target times ``boost`` (1 but for the
+    heuristic init's tie-break before the first episode, see :mod:`.demo`); invalidates the
+    cached Boltzmann weights of every state it updates (``wstamp``). Returns the passes made."""
+    keep = 1.0 - alpha
+    done = 0
+    for _ in range(passes):
+        done += 1
+        change = 0.0
+        for d in range(bounds.shape[0] - 1):
+            for i in range(bounds[d + 1] - 1, bounds[d] - 1, -1):
+                s = transitions[i, 0]
+                a = transitions[i, 1]
+                s2 = transitions[i, 2]
+                if s2 == goal:
+                    target = goal_reward[a]
+                else:
+                    best = q[s2, 0]
+                    for b in range(1, 8):
+                        if q[s2, b] > best:
+                            best = q[s2, b]
+                    target = disc[a] * best
+                old = q[s, a]
+                new = keep * old + alpha * target * boost
+                if new != old:
+                    q[s, a] = new
+                    wstamp[s] = -1
+                    if abs(new - old) > change:
+                        change = abs(new - old)
+        if change <= REPLAY_TOL:
+            break
+    return done
+
+
+@nb.njit(cache=True)
 def q_chunk(
     next_node,
     outcome,
@@ -344,6 +388,9 @@ def q_chunk(
     stamp,
     traj_state,
     traj_action,
+    demo_trans,
+    demo_bounds,
+    demo_passes,
     alpha,
     hit_penalty,
     explore_kind,
@@ -363,6 +410,8 @@ def q_chunk(
 
     Each episode starts at ``start`` and ends at the goal or after ``max_episode_steps``. After
     each episode the stop certificate is checked. Returns ``(episodes, env_steps, status)``.
+    With ``demo_passes > 0`` the demonstrated transitions ``demo_trans`` (blocks ``demo_bounds``)
+    are replayed after each episode (:func:`replay_transitions`).
 
     The per-step code is written out in this one function on purpose: numba emits atomic
     reference-count updates around nested calls that pass arrays, which would cost more than the
@@ -519,6 +568,10 @@ def q_chunk(
                     target = reward + disc[ra] * nxt
                 q[rs, ra] = keep * q[rs, ra] + alpha * target
                 wstamp[rs] = -1
+        if demo_passes > 0:  # the demonstrations stay in memory: replay them after each episode
+            replay_transitions(
+                q, wstamp, demo_trans, demo_bounds, goal, disc, goal_reward, alpha, demo_passes, 1.0
+            )
         out_return[episodes] = ret
         out_length[episodes] = length
         out_hits[episodes] = hits

@@ -30,6 +30,10 @@ from the start over transitions the learner has actually made; it must reach the
 
 Otherwise training runs to ``max_episodes``, ``max_env_steps`` or ``time_limit``; ``dyna`` also
 stops when its model proves the goal unreachable (``stop_reason='unreachable'``).
+
+Demonstrations (``demos=``, :mod:`.demo`) are checked on the map by :func:`train`; the Q
+learners are seeded with their transitions (and, for ``zero`` / ``random``, shaped) before the
+first episode, under the same stop rules, which may then hold after 0 episodes.
 """
 
 from __future__ import annotations
@@ -43,7 +47,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..grid import Grid
-from . import dstar, kernels
+from . import demo, dstar, kernels
 from .explore import EXPLORATION_CODE, Schedule, new_rng
 from .result import TrainingResult, greedy_path
 from .world import World, free_space_distance
@@ -109,7 +113,8 @@ LEARNERS: dict[str, LearnerSpec] = {
     ),
     "dyna": LearnerSpec(
         "dyna",
-        "Dyna-Q with D* Lite-style prioritized sweeping on the learned (optimistic) model",
+        "Dyna on its learned (optimistic) model: explores in growing cost bounds, "
+        "prioritized sweeps prove the optimal path",
         "dyna",
         explorations=("greedy",),
         defaults={"exploration": "greedy", "max_episodes": 10_000, "max_env_steps": 100_000_000},
@@ -140,6 +145,8 @@ def train(
     max_env_steps: int | None = None,
     time_limit: float | None = None,
     max_episode_steps: int | None = None,
+    demos=None,
+    demo_shaping: float | None = None,
     progress: ProgressFn | None = None,
 ) -> TrainingResult:
     """Learn the shortest path from ``start`` to ``goal`` on ``grid`` (default: the grid's own).
@@ -151,6 +158,11 @@ def train(
     env_steps, seconds)`` is called between chunks of episodes. Every value is checked; a bad one
     raises :class:`~qpath.errors.InputError` naming the parameter.
 
+    ``demos`` is a list of demonstrations (:class:`~qpath.learn.Demonstration`, or sequences of
+    cells), checked here on ``grid`` before training (:mod:`qpath.learn.demo`); the learner is
+    told only their transitions. ``demo_shaping`` scales the demonstration's shaping potential
+    (``zero`` / ``random`` inits; default 0.5, 0 = seeding only).
+
     >>> from qpath.grid import Grid
     >>> r = train(Grid.empty(8, 8, start=(6, 2), goal=(0, 6)), learner="q", seed=1)
     >>> r.converged, r.nodes[0], r.nodes[-1], round(r.cost, 3)
@@ -161,6 +173,9 @@ def train(
     if not isinstance(corner_cutting, (bool, np.bool_)):
         raise InputError(f"corner_cutting must be True or False, got {corner_cutting!r}")
     world = World.from_grid(grid, metric, bool(corner_cutting), start=start, goal=goal)
+    demos = demo.bind_demonstrations(
+        demos, grid, world.cell(world.start), world.cell(world.goal), bool(corner_cutting)
+    )
     return train_world(
         world,
         learner=learner,
@@ -176,6 +191,8 @@ def train(
         max_env_steps=max_env_steps,
         time_limit=time_limit,
         max_episode_steps=max_episode_steps,
+        demos=demos,
+        demo_shaping=demo_shaping,
         progress=progress,
     )
 
@@ -191,12 +208,15 @@ def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> T
     progress = options.pop("progress", None)
     if progress is not None and not callable(progress):
         raise InputError("progress must be a callable progress(episodes, env_steps, seconds)")
+    demos = demo.check_for_world(options.pop("demos", None), world)
+    shaping = options.pop("demo_shaping", None)
     settings = _resolve(spec, world, options)
+    demo.resolve_demo_settings(spec.kind, settings, demos, shaping)
     if world.start == world.goal:
         return _trivial_result(spec, world, settings)
     if spec.kind == "q":
-        return _run_q(spec, world, settings, progress)
-    return _run_dyna(spec, world, settings, progress)
+        return _run_q(spec, world, settings, progress, demos)
+    return demo.mark_unseeded(_run_dyna(spec, world, settings, progress), demos)
 
 
 # --- settings ------------------------------------------------------------------------------------
@@ -471,7 +491,7 @@ def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) ->
     return q
 
 
-def _run_q(spec, world, settings, progress) -> TrainingResult:
+def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     height, width = world.shape
     cells = world.cells
     gamma = settings["gamma"]
@@ -499,73 +519,103 @@ def _run_q(spec, world, settings, progress) -> TrainingResult:
     seen = np.zeros(cells, dtype=np.int64)
     stamp = np.zeros(1, dtype=np.int64)
     octile = world.metric == "octile"
+    stats = {"final_exploration_value": float(sched[0]) if kind else 0.0}
+    demo_trans, demo_bounds = demo.stacked_transitions(demos)
+    demo_passes = demo.MAX_REPLAY_PASSES if demos else 0
+    t0 = time.perf_counter()
+    if demos:  # seed (and shape) with the demonstrations; their own certificate may hold now
+        demo_stats, certified = demo.prepare_q_learner(
+            world, demos, q, wstamp, model_next, model_out, cell_known, settings, disc,
+            goal_reward, cert,
+        )  # fmt: skip
+        stats.update(demo_stats)
+        if certified:
+            seconds = time.perf_counter() - t0
+            return _finish(
+                spec, world, settings, q, _History(), 0, 0, seconds, "converged", queried, stats
+            )
+    demo_seconds = time.perf_counter() - t0
 
     def run_chunk(n, budget, returns, lengths, hits):
         return kernels.q_chunk(
             world.next_node, world.outcome, queried, width, height, world.start, world.goal,
             cost, disc, goal_reward, q, model_next, model_out, cell_known, rng, weights, wstamp,
-            seen, stamp, traj_state, traj_action, settings["alpha"], settings["hit_penalty"], kind,
-            sched, replay, cert, world.corner_cutting, octile, settings["max_episode_steps"],
-            budget, n, returns, lengths, hits,
+            seen, stamp, traj_state, traj_action, demo_trans, demo_bounds, demo_passes,
+            settings["alpha"], settings["hit_penalty"], kind, sched, replay, cert,
+            world.corner_cutting, octile, settings["max_episode_steps"], budget, n, returns,
+            lengths, hits,
         )  # fmt: skip
 
     history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress)
-    stats = {"final_exploration_value": float(sched[0]) if kind else 0.0}
+    history.seconds = [part + demo_seconds for part in history.seconds]
+    seconds += demo_seconds
+    stats["final_exploration_value"] = float(sched[0]) if kind else 0.0
     return _finish(
         spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats
     )
 
 
 def _run_dyna(spec, world, settings, progress) -> TrainingResult:
+    t0 = time.perf_counter()
     height, width = world.shape
     cells = world.cells
     cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
     octile = world.metric == "octile"
     cc = world.corner_cutting
-    model_next, model_out, cell_known, queried = _model_arrays(cells)
+    learned = np.full((cells, 8), dstar.UNTRIED, dtype=np.int8)  # what each move did
+    cell_known = np.zeros(cells, dtype=np.int8)  # kernels.UNKNOWN / FREE / BLOCKED
+    queried = np.zeros((cells, 8), dtype=np.bool_)
     g = np.empty(cells)
-    rhs = np.empty(cells)
-    heap = np.zeros(cells, dtype=np.int64)
-    pos = np.full(cells, -1, dtype=np.int64)
-    key1 = np.zeros(cells)
-    key2 = np.zeros(cells)
-    meta = np.zeros(2, dtype=np.int64)
-    fmeta = np.zeros(1)
-    cand_s = np.zeros(32, dtype=np.int64)
-    cand_a = np.zeros(32, dtype=np.int64)
-    cand_old = np.zeros(32, dtype=np.int64)
+    tentative = np.empty(cells)
+    heap = np.empty(cells, dtype=np.int32)
+    pos = np.empty(cells, dtype=np.int32)
+    key1 = np.empty(cells)
     seen = np.zeros(cells, dtype=np.int64)
     stamp = np.zeros(1, dtype=np.int64)
-    counters = np.zeros(2, dtype=np.int64)
-    t0 = time.perf_counter()
-    counters[0] += dstar.dyna_init(
-        world.start, world.goal, width, height, cost, octile, cc, g, rhs, heap, pos, key1, key2,
-        meta, fmeta, model_next, model_out, cell_known,
-    )  # fmt: skip
+    path_move = np.zeros(cells, dtype=np.int8)
+    through = dstar.through_bounds(world.start, world.goal, width, height, octile)
+    visit = np.zeros(cells, dtype=np.int32)
+    stack = np.empty(cells + 1, dtype=np.int32)
+    stack_move = np.empty(cells + 1, dtype=np.int8)
+    stack_next = np.empty(cells + 1, dtype=np.int8)
+    state = np.zeros(3, dtype=np.int64)  # see dstar.ROUND, dstar.FRESH, dstar.HEADING
+    bounds = np.zeros(4)  # see dstar.EXPLORED, dstar.SLACK, dstar.LAST, dstar.GROWTH
+    bounds[dstar.SLACK] = dstar.FIRST_SLACK
+    bounds[dstar.GROWTH] = dstar.SLACK_GROWTH
+    counters = np.zeros(4, dtype=np.int64)
+
+    def run_sweep():
+        counters[0] += dstar.sweep(
+            world.start, world.goal, width, height, cost, octile, cc, g, tentative, heap, pos,
+            key1, learned, cell_known,
+        )  # fmt: skip
+        counters[2] += 1
+        state[dstar.FRESH] = 1
+
+    run_sweep()
     init_seconds = time.perf_counter() - t0
 
     def run_chunk(n, budget, returns, lengths, hits):
         return dstar.dyna_chunk(
             world.next_node, world.outcome, queried, width, height, world.start, world.goal,
-            cost, octile, cc, g, rhs, heap, pos, key1, key2, meta, fmeta, model_next, model_out,
-            cell_known, cand_s, cand_a, cand_old, seen, stamp, settings["max_episode_steps"],
-            budget, n, returns, lengths, hits, counters,
+            cost, octile, cc, g, tentative, heap, pos, key1, learned, cell_known, seen, stamp,
+            path_move, through, visit, stack, stack_move, stack_next, state, bounds,
+            settings["max_episode_steps"], budget, n, returns, lengths, hits, counters,
         )  # fmt: skip
 
     history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress)
     history.seconds = [part + init_seconds for part in history.seconds]
     t1 = time.perf_counter()
-    if reason != "converged":  # the full value field for the table
-        counters[0] += dstar.compute_shortest_path(
-            world.start, True, world.goal, width, height, cost, octile, cc, g, rhs, heap, pos,
-            key1, key2, meta, fmeta, model_next, model_out, cell_known,
-        )  # fmt: skip
-    q = dstar.dyna_q_table(width, height, cost, g, model_next, model_out, cell_known, cc)
+    if state[dstar.FRESH] != 1:  # stopped at a limit: values for the start
+        run_sweep()
+    q = dstar.dyna_q_table(width, height, cost, g, learned, cell_known, cc)
     q[cell_known == kernels.BLOCKED] = -np.inf
     seconds += init_seconds + (time.perf_counter() - t1)
     stats = {
         "expansions": int(counters[0]),
         "surprises": int(counters[1]),
+        "sweeps": int(counters[2]),
+        "rounds": int(counters[3]),
         "known_blocked_cells": int((cell_known == kernels.BLOCKED).sum()),
     }
     return _finish(

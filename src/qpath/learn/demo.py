@@ -1,0 +1,767 @@
+"""Demonstrations: paths shown to the learner, checked on the map, then used as told facts.
+
+A *demonstration* is a sequence of cells from the start to the goal, each step a legal move of
+the map's corner rule. It is read from a text file (one cell a line, a node number ``50`` or
+``row,col`` ``6,2``; ``#`` starts a comment), from a JSON list of cells (``[50, 42]``,
+``[[6, 2], [5, 2]]`` or ``["6,2", "5,2"]``) or from a string of cells (``"50 42 34"``).
+
+Two layers, kept apart on purpose (DESIGN.md, honesty rules):
+
+* **Validation** (:func:`parse_demo`, :func:`read_demo`, :func:`demo_from_cells`) reads the
+  :class:`~qpath.grid.Grid`, outside every learner and before training. Every problem is a
+  :class:`DemoError` (an :class:`~qpath.errors.InputError`) naming the file, the line and the
+  step: ``demo.txt:4: step 3 (6,2) -> (4,2) is not a legal move: the cells are not neighbours``.
+* **Use** (:func:`seed_model`, :func:`demo_potential`, :func:`demo_advice`): the
+  learner is handed only the validated ``(state, move, next_state)`` transitions of a
+  :class:`Demonstration`. They are facts it is told: those moves are legal and lead there. It
+  still never reads the blocked cells; a demonstrated transition is not an env query (it is not
+  marked in ``queried``).
+
+How the learners use a demonstration
+------------------------------------
+*Seeding*. The Q learners' model (the task model the paper's robot learns from its repeated
+attempts) starts with the demonstrated transitions as seen (the demonstrated cells known free).
+They replay the demonstrations backwards with their own update (eq. 2, their ``alpha``) until
+the values along them settle, before the first episode and again after every episode (the
+demonstrations stay in memory, as in DQfD's replay buffer, Hester et al., AAAI 2018): the
+Q-table holds what the demonstration shows, as if the robot had walked it. If the learner's own
+stop certificate already holds after seeding (an optimal demonstration whose cost equals the
+learner's lower bound, e.g. on an obstacle-free stretch), training ends after 0 episodes and 0
+env steps.
+
+*Shaping* (the reward learned from the demonstration, the paper's "the robot learns a reward
+function from the demonstration"). Potential-based shaping, ``F(s, a, s') = gamma**c Phi(s') -
+Phi(s)`` added to the reward, leaves the optimal policies unchanged (Ng, Harada & Russell,
+"Policy invariance under reward transformations: theory and application to reward shaping",
+ICML 1999), and for Q-learning it is the same as starting from ``Q0(s, a) + Phi(s)`` and learning
+from the unshaped reward, given the same experience (Wiewiora, "Potential-based shaping and
+Q-value initialization are equivalent", JAIR 19, 2003). qpath applies it in that second form, so
+the table it keeps *is* the unshaped Q-table: the greedy policy, the reported returns and the
+stop certificate are in unshaped terms, and Q-learning converges to ``Q*`` from any initial
+table (in this deterministic world, every move tried often enough). Two potentials, scaled by
+``demo_shaping`` (default 0.5):
+
+* the state potential :func:`demo_potential`, ``Phi(s) = shaping * gamma ** (D(s) - 1)`` with
+  ``D(s) = min_k (d_free(s, s_k) + L_k)`` over the demonstrated cells ``s_k`` (``L_k`` the
+  demonstration's remaining cost from ``s_k``, ``d_free`` the obstacle-free distance, known
+  from the map's size alone): high near the demonstration, rising along it towards the goal
+  (at least the demonstrated value ``shaping * gamma ** (L_k - 1)`` on it), ``Phi(goal) = 0``
+  (terminal);
+* look-ahead advice, a state-action potential (Wiewiora, Cottrell & Elkan, "Principled methods
+  for advising reinforcement learning agents", ICML 2003), :func:`demo_advice`: ``-0.1 *
+  shaping`` on every move *not* demonstrated at a demonstrated state. A state potential cannot
+  rank the moves of one state (it shifts them all alike); the advice makes the demonstrated move
+  the greedy one there, above the ``random`` init's noise (0.01), until experience says
+  otherwise.
+
+Shaping applies to the ``zero`` / ``random`` inits. Their stop rule (the greedy path over seen
+transitions costs what A* finds in the learner's optimistic model, a lower bound) does not read
+the Q-values, so no potential can make it stop on a non-optimal path. The ``heuristic`` init is
+not shaped: its stop rule (realised return equals ``max Q(start)``) needs the table to stay an
+upper bound of ``Q*``, and a demonstration only proves *lower* bounds (its own return), so no
+potential from it can tighten that table and one that lowered it would void the certificate.
+It gets the seeding, and, for the certificate before the first episode, among moves its table
+ranks equal the demonstrated one wins: that first replay raises a demonstrated move's target by
+a relative ``1e-13`` (at most ``1e-10`` compounded, far below the certificate's tolerance of
+``1e-9``; a raised upper bound is still an upper bound). Later replays do not raise it, so the
+tie-break washes out once the robot acts.
+
+A poor or misleading demonstration (a detour, a dead end) cannot break optimality: the stop
+rules only accept a greedy path proven optimal from what the learner has seen, and demonstrated
+transitions are true. It can only cost episodes, as misleading advice does.
+
+``dyna`` plans with undiscounted costs on an optimistic model (untried moves assumed free), so a
+demonstration tells it little it does not already assume. Seeding its model needs a hook in its
+set-up (:func:`seed_model` on its model arrays before ``dyna_init``) that is not there yet: for
+now ``dyna`` validates the demonstrations and trains as without them
+(``stats['demo_model_seeded']`` is ``False``).
+
+>>> from qpath.grid import Grid
+>>> grid = Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
+>>> demo = parse_demo("50\\n42\\n34\\n27\\n20\\n13\\n6\\n", grid)
+>>> demo.nodes, demo.cost("steps")
+((50, 42, 34, 27, 20, 13, 6), 6.0)
+>>> try:
+...     parse_demo("6,2\\n4,2\\n", grid, path="bad.txt")
+... except DemoError as error:
+...     print(error)
+bad.txt:2: step 1 (6,2) -> (4,2) is not a legal move: the cells are not neighbours
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+
+from ..errors import CellError, InputError
+from ..grid import MOVE_DELTAS, MOVED, Cell, Grid, move_costs, parse_cell
+from . import kernels
+from .world import World
+
+__all__ = [
+    "DemoError",
+    "Demonstration",
+    "demo_advice",
+    "demo_from_cells",
+    "demo_potential",
+    "demo_via",
+    "example_demos",
+    "parse_demo",
+    "read_demo",
+    "seed_model",
+    "shortcut_cost",
+]
+
+#: Default scale of the demonstration potential for the ``zero`` / ``random`` inits.
+DEFAULT_SHAPING = 0.5
+#: The look-ahead advice against leaving the demonstration is this share of the scale (0.05 by
+#: default: above the ``random`` init's spread of 0.01, small beside the temperature).
+ADVICE_SHARE = 0.1
+#: Relative raise of a demonstrated move's target in the first replay under the ``heuristic``
+#: init (a tie-break); it compounds along a demonstration, so it is capped by TIE_BREAK_TOTAL /
+#: steps.
+TIE_BREAK = 1e-13
+#: Cap of the compounded tie-break at the start, far below ``kernels.CERT_TOL`` (1e-9).
+TIE_BREAK_TOTAL = 1e-10
+#: At most this many backward passes over the demonstrations per replay (each stops early once
+#: no value moves by more than :data:`kernels.REPLAY_TOL`).
+MAX_REPLAY_PASSES = 200
+
+_NUMBER_CELL = re.compile(r"^-?\d+(\s*,\s*-?\d+)?$")
+
+
+class DemoError(InputError):
+    """A demonstration that cannot be read or is not a legal path from the start to the goal.
+
+    The message names where: ``file:line: reason`` (``file`` is ``--demo-path`` or similar for
+    a demonstration given as a string).
+    """
+
+    def __init__(self, reason: str, *, path: str | Path | None = None, line: int | None = None):
+        self.reason = reason
+        self.path = None if path is None else str(path)
+        self.line = line
+        where = [str(p) for p in (self.path, line) if p is not None]
+        super().__init__(":".join(where) + ": " + reason if where else reason)
+
+
+@dataclass(frozen=True, eq=False)
+class Demonstration:
+    """A validated demonstration: its cells, its moves, and the map set-up it was checked for.
+
+    Build one with :func:`parse_demo`, :func:`read_demo` or :func:`demo_from_cells`; they check
+    every step against the map. ``moves[k]`` is the move (index of the move table) from
+    ``cells[k]`` to ``cells[k + 1]``; ``lines[k]`` is the line of ``cells[k]`` in its source.
+    """
+
+    cells: tuple[Cell, ...]
+    moves: tuple[int, ...]
+    shape: tuple[int, int]
+    corner_cutting: bool
+    source: str | None = None
+    lines: tuple[int | None, ...] = ()
+
+    @property
+    def nodes(self) -> tuple[int, ...]:
+        width = self.shape[1]
+        return tuple(r * width + c for r, c in self.cells)
+
+    @property
+    def start(self) -> Cell:
+        return self.cells[0]
+
+    @property
+    def goal(self) -> Cell:
+        return self.cells[-1]
+
+    @property
+    def steps(self) -> int:
+        return len(self.moves)
+
+    def cost(self, metric: str = "octile") -> float:
+        """The summed cost of the demonstrated moves in ``metric``."""
+        costs = move_costs(metric)  # type: ignore[arg-type]
+        return float(sum(costs[m] for m in self.moves))
+
+    def transitions(self) -> np.ndarray:
+        """``(steps, 3)`` int64 rows ``(state, move, next_state)``: what a learner is told."""
+        nodes = self.nodes
+        out = np.empty((self.steps, 3), dtype=np.int64)
+        for k, move in enumerate(self.moves):
+            out[k] = (nodes[k], move, nodes[k + 1])
+        return out
+
+    def summary(self) -> dict:
+        """A JSON-safe description (source, cells as node numbers, octile and steps cost)."""
+        return {
+            "source": self.source,
+            "nodes": list(self.nodes),
+            "steps": self.steps,
+            "cost_octile": self.cost("octile"),
+            "cost_steps": self.cost("steps"),
+        }
+
+
+# --- validation (reads the map; never inside a learner) -------------------------------------
+def _text_cell(cell: Cell) -> str:
+    return f"({cell[0]},{cell[1]})"
+
+
+def _cell_of(raw: object, shape: tuple[int, int], source, line) -> Cell:
+    """One demonstrated cell from a node number, a ``(row, col)`` pair or a ``"row,col"``."""
+    try:
+        if isinstance(raw, bool):
+            raise TypeError
+        if isinstance(raw, (int, np.integer)):
+            return parse_cell(int(raw), shape)
+        if isinstance(raw, (tuple, list)) and len(raw) == 2:
+            if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in raw):
+                raise TypeError
+            return parse_cell((int(raw[0]), int(raw[1])), shape)
+        if isinstance(raw, str) and _NUMBER_CELL.match(raw.strip()):
+            return parse_cell(raw.strip(), shape)
+        raise TypeError
+    except TypeError:
+        shown = raw if isinstance(raw, str) else json.dumps(raw, default=str)
+        raise DemoError(
+            f"{shown!r} is not a cell: give a node number like 50 or row,col like 6,2",
+            path=source,
+            line=line,
+        ) from None
+    except CellError as exc:
+        raise DemoError(str(exc), path=source, line=line) from None
+
+
+def _move_of(grid: Grid, here: Cell, there: Cell, corner_cutting: bool) -> tuple[int, str]:
+    """``(move, "")`` if ``here -> there`` is a legal move, else ``(-1, why not)``."""
+    dr, dc = there[0] - here[0], there[1] - here[1]
+    if dr == 0 and dc == 0:
+        return -1, "it stays in place"
+    if max(abs(dr), abs(dc)) != 1:
+        return -1, "the cells are not neighbours"
+    move = next(m for m, (r, c) in enumerate(MOVE_DELTAS) if r == dr and c == dc)
+    if grid.blocked[there]:
+        return -1, f"{_text_cell(there)} is blocked"
+    _, outcome = grid.move(here, move, corner_cutting=corner_cutting)
+    if outcome != MOVED:
+        side = (here[0], there[1]) if grid.blocked[here[0], there[1]] else (there[0], here[1])
+        return -1, f"it cuts the corner of blocked {_text_cell(side)} (corner cutting is off)"
+    return move, ""
+
+
+def _validate(
+    cells: Sequence[Cell],
+    lines: Sequence[int | None],
+    grid: Grid,
+    start,
+    goal,
+    corner_cutting: bool,
+    source: str | None,
+) -> Demonstration:
+    if not cells:
+        raise DemoError("the demonstration has no cells", path=source)
+    start = grid.start if start is None else start
+    goal = grid.goal if goal is None else goal
+    if start is None or goal is None:
+        raise DemoError(
+            f"a demonstration needs the map's {'start' if start is None else 'goal'}", path=source
+        )
+    start = grid.parse_cell(start, what="start")
+    goal = grid.parse_cell(goal, what="goal")
+    if tuple(cells[0]) != start:
+        raise DemoError(
+            f"the demonstration starts at {_text_cell(cells[0])}, not at the start "
+            f"{_text_cell(start)}",
+            path=source,
+            line=lines[0],
+        )
+    moves = []
+    for k in range(1, len(cells)):
+        move, why = _move_of(grid, cells[k - 1], cells[k], corner_cutting)
+        if move < 0:
+            raise DemoError(
+                f"step {k} {_text_cell(cells[k - 1])} -> {_text_cell(cells[k])} is not a legal "
+                f"move: {why}",
+                path=source,
+                line=lines[k],
+            )
+        moves.append(move)
+    if tuple(cells[-1]) != goal:
+        raise DemoError(
+            f"the demonstration ends at {_text_cell(cells[-1])}, not at the goal "
+            f"{_text_cell(goal)}",
+            path=source,
+            line=lines[-1],
+        )
+    return Demonstration(
+        cells=tuple((int(r), int(c)) for r, c in cells),
+        moves=tuple(moves),
+        shape=grid.shape,
+        corner_cutting=bool(corner_cutting),
+        source=source,
+        lines=tuple(lines),
+    )
+
+
+def _check_grid(grid) -> None:
+    if not isinstance(grid, Grid):
+        raise InputError(f"grid must be a qpath Grid, got {type(grid).__name__}")
+
+
+def demo_from_cells(
+    cells: Iterable,
+    grid: Grid,
+    *,
+    start=None,
+    goal=None,
+    corner_cutting: bool = False,
+    source: str | None = None,
+) -> Demonstration:
+    """Check ``cells`` (node numbers, ``(row, col)`` pairs or ``"row,col"`` strings) as a
+    demonstration on ``grid`` from ``start`` to ``goal`` (default: the grid's own).
+
+    A string is split on white space (``"50 42 34"``, ``"6,2 5,2"``). ``source`` names the
+    demonstration in error messages; a bad one raises :class:`DemoError`.
+    """
+    _check_grid(grid)
+    if isinstance(cells, str):
+        cells = cells.replace(";", " ").split()
+    items = list(cells)
+    parsed = [_cell_of(raw, grid.shape, source, None) for raw in items]
+    return _validate(parsed, [None] * len(parsed), grid, start, goal, corner_cutting, source)
+
+
+def _json_lines(text: str, count: int) -> list[int]:
+    """The 1-based line of each element of the top-level JSON list in ``text`` (valid JSON)."""
+    decoder = json.JSONDecoder()
+    skip = re.compile(r"[\s,]*")
+    index = skip.match(text, text.index("[") + 1).end()
+    lines = []
+    for _ in range(count):
+        lines.append(text.count("\n", 0, index) + 1)
+        _, index = decoder.raw_decode(text, index)
+        index = skip.match(text, index).end()
+    return lines
+
+
+def _parse_items(text: str, source: str | None) -> tuple[list, list[int]]:
+    """The raw cells of a demonstration text and their lines: JSON (a ``.json`` source, or a
+    text starting with ``[`` or ``{``) or one cell a line."""
+    body = text.lstrip("\ufeff")
+    is_json = source is not None and source.lower().endswith(".json")
+    if is_json or body.lstrip()[:1] in ("[", "{"):
+        try:
+            data = json.loads(body)
+        except json.JSONDecodeError as exc:
+            raise DemoError(f"not valid JSON: {exc.msg} (column {exc.colno})", path=source,
+                            line=exc.lineno) from None  # fmt: skip
+        if not isinstance(data, list):
+            raise DemoError("a JSON demonstration must be one list of cells", path=source)
+        return data, _json_lines(body, len(data))
+    items, lines = [], []
+    for number, line in enumerate(body.splitlines(), start=1):
+        content = line.split("#", 1)[0].strip()
+        if content:
+            items.append(content)
+            lines.append(number)
+    return items, lines
+
+
+def parse_demo(
+    text: str,
+    grid: Grid,
+    *,
+    path: str | Path | None = None,
+    start=None,
+    goal=None,
+    corner_cutting: bool = False,
+) -> Demonstration:
+    """Read a demonstration from ``text`` and check it on ``grid`` (see the module docstring).
+
+    ``text`` is a JSON list of cells (read as JSON when ``path`` ends in ``.json`` or the text
+    starts with ``[`` or ``{``), or one cell a line (``#`` comments, blank lines ignored).
+    ``start`` / ``goal`` default to the grid's; ``corner_cutting`` is the map's corner rule.
+    ``path`` names the source in messages. Raises :class:`DemoError` naming the line and step.
+    """
+    _check_grid(grid)
+    if not isinstance(text, str):
+        raise InputError(f"a demonstration text must be a string, got {type(text).__name__}")
+    source = None if path is None else str(path)
+    items, lines = _parse_items(text, source)
+    cells = [
+        _cell_of(raw, grid.shape, source, line) for raw, line in zip(items, lines, strict=True)
+    ]
+    return _validate(cells, lines, grid, start, goal, corner_cutting, source)
+
+
+def read_demo(
+    path: str | Path, grid: Grid, *, start=None, goal=None, corner_cutting: bool = False
+) -> Demonstration:
+    """:func:`parse_demo` on the file at ``path`` (a missing or binary file is a clear error)."""
+    from ..mapio import _read_text  # the project's one file reader, with its messages
+
+    _check_grid(grid)
+    text = _read_text(Path(path), what="demonstration")
+    return parse_demo(text, grid, path=path, start=start, goal=goal, corner_cutting=corner_cutting)
+
+
+def demo_via(
+    grid: Grid,
+    waypoints: Sequence = (),
+    *,
+    start=None,
+    goal=None,
+    metric: str = "octile",
+    corner_cutting: bool = False,
+    source: str | None = None,
+) -> Demonstration:
+    """A demonstration from ``start`` through ``waypoints`` (in order) to ``goal``, each leg an
+    optimal path of the referee (:func:`qpath.plan.shortest_path`). With no waypoints it is an
+    optimal demonstration. A helper for experiments and tests: it reads the map.
+    """
+    from ..plan import shortest_path
+
+    _check_grid(grid)
+    start = grid.parse_cell(grid.start if start is None else start, what="start")
+    goal = grid.parse_cell(grid.goal if goal is None else goal, what="goal")
+    stops = [start, *(grid.parse_cell(w, what="waypoint") for w in waypoints), goal]
+    cells: list[Cell] = [start]
+    for here, there in itertools.pairwise(stops):
+        leg = shortest_path(grid, here, there, metric=metric, corner_cutting=corner_cutting)
+        cells.extend(leg.path[1:])
+    return demo_from_cells(
+        cells, grid, start=start, goal=goal, corner_cutting=corner_cutting, source=source
+    )
+
+
+def shortcut_cost(demo: Demonstration, metric: str = "octile") -> float:
+    """The cost of ``demo`` with its loops cut out (where it revisits a cell it goes on from the
+    last visit): what a learner that follows the best demonstrated move is actually shown."""
+    costs = move_costs(metric)  # type: ignore[arg-type]
+    last = {cell: k for k, cell in enumerate(demo.cells)}
+    k, total = 0, 0.0
+    while k < demo.steps:
+        k = last[demo.cells[k]]
+        if k >= demo.steps:
+            break
+        total += float(costs[demo.moves[k]])
+        k += 1
+    return total
+
+
+def example_demos(
+    grid: Grid,
+    *,
+    start=None,
+    goal=None,
+    metric: str = "octile",
+    corner_cutting: bool = False,
+    candidates: int = 16,
+) -> dict[str, Demonstration]:
+    """Three demonstrations used by the benchmark and the tests (they read the map):
+
+    * ``optimal``: the referee's optimal path;
+    * ``poor``: optimal legs via one free cell ``w`` (not a dead end) chosen so that the
+      demonstration, loops cut out (:func:`shortcut_cost`), costs closest to 1.5 times the
+      optimal cost;
+    * ``misleading``: into a dead end and out again: optimal legs via the dead end (a reachable
+      free cell with at most 3 legal moves: a pocket, a corridor's end, a map corner) that makes
+      the demonstration, loops cut out, the longest: it leads the learner into a cul-de-sac.
+
+    ``w`` is picked among the ``candidates`` cells whose detour ``d(s, w) + d(w, g)`` is nearest
+    the aim (1.5 times the optimum; the longest).
+    """
+    from ..plan import cost_to_goal
+
+    _check_grid(grid)
+    start = grid.parse_cell(grid.start if start is None else start, what="start")
+    goal = grid.parse_cell(grid.goal if goal is None else goal, what="goal")
+    options = {"metric": metric, "corner_cutting": corner_cutting}
+    to_start = cost_to_goal(grid, start, **options).ravel()
+    to_goal = cost_to_goal(grid, goal, **options).ravel()
+    detour = to_start + to_goal
+    optimal = detour[grid.node(start)]
+    reachable = np.isfinite(detour)
+    if not reachable[grid.node(goal)]:
+        from ..errors import NoPathError
+
+        raise NoPathError(f"no path from {start} to {goal}: no demonstration can be shown")
+    legal = grid.transitions(corner_cutting=corner_cutting).outcome == MOVED
+    dead_ends = reachable & (legal.sum(axis=1) <= 3)
+    open_cells = reachable & ~dead_ends if (reachable & ~dead_ends).any() else reachable
+    pool = dead_ends if dead_ends.any() else reachable
+
+    def best(mask, order_key, score):
+        nodes = np.flatnonzero(mask)
+        nodes = nodes[np.argsort(order_key(detour[nodes]), kind="stable")][:candidates]
+        shown = [demo_via(grid, [grid.cell(n)], start=start, goal=goal, **options) for n in nodes]
+        return min(shown, key=lambda d: score(shortcut_cost(d, metric)))
+
+    aim = 1.5 * optimal
+    poor = best(open_cells, lambda x: np.abs(x - aim), lambda c: abs(c - aim))
+    misleading = best(pool, lambda x: -x, lambda c: -c)
+    optimal_demo = demo_via(grid, (), start=start, goal=goal, **options)
+    shown = {"optimal": optimal_demo, "poor": poor, "misleading": misleading}
+    return {name: replace(demo, source=name) for name, demo in shown.items()}
+
+
+def bind_demonstrations(demos, grid: Grid, start, goal, corner_cutting: bool) -> tuple:
+    """Check every demonstration of ``demos`` for training on ``grid`` from ``start`` to
+    ``goal``: a :class:`Demonstration` is checked again for this set-up, anything else is read
+    as a sequence of cells (:func:`demo_from_cells`)."""
+    if demos is None:
+        return ()
+    if isinstance(demos, (Demonstration, str)):
+        raise InputError("demos must be a list of demonstrations (wrap a single one in a list)")
+    out = []
+    for index, demo in enumerate(demos):
+        if isinstance(demo, Demonstration):
+            if demo.shape != grid.shape:
+                raise DemoError(
+                    f"the demonstration was read for a {demo.shape[0]}x{demo.shape[1]} map, "
+                    f"this one is {grid.height}x{grid.width}",
+                    path=demo.source,
+                )
+            lines = demo.lines or (None,) * len(demo.cells)
+            out.append(_validate(demo.cells, lines, grid, start, goal, corner_cutting, demo.source))
+        else:
+            try:
+                items = list(demo)
+            except TypeError:
+                raise InputError(
+                    f"demos[{index}] must be a Demonstration or a sequence of cells, "
+                    f"got {type(demo).__name__}"
+                ) from None
+            out.append(
+                demo_from_cells(
+                    items,
+                    grid,
+                    start=start,
+                    goal=goal,
+                    corner_cutting=corner_cutting,
+                    source=f"demos[{index}]",
+                )
+            )
+    return tuple(out)
+
+
+def check_for_world(demos, world: World) -> tuple[Demonstration, ...]:
+    """The demonstrations of ``demos`` if each was validated for ``world``'s shape, endpoints
+    and corner rule (what a learner may know); legality was checked when they were built."""
+    if demos is None:
+        return ()
+    if isinstance(demos, Demonstration):
+        raise InputError("demos must be a list of demonstrations (wrap a single one in a list)")
+    out = []
+    for index, demo in enumerate(demos):
+        if not isinstance(demo, Demonstration):
+            raise InputError(
+                f"demos[{index}] must be a Demonstration (train_world takes validated ones; "
+                "train() also takes cells)"
+            )
+        name = demo.source or f"demos[{index}]"
+        width = world.shape[1]
+        if (
+            demo.shape != tuple(world.shape)
+            or demo.nodes[0] != world.start
+            or demo.nodes[-1] != world.goal
+            or demo.corner_cutting != bool(world.corner_cutting)
+        ):
+            raise DemoError(
+                "the demonstration was validated for another map set-up (size, start "
+                f"{_text_cell(demo.start)}, goal {_text_cell(demo.goal)}, corner rule); "
+                f"this one runs from {_text_cell(divmod(world.start, width))} to "
+                f"{_text_cell(divmod(world.goal, width))}",
+                path=name,
+            )
+        out.append(demo)
+    return tuple(out)
+
+
+# --- use (transitions only) -----------------------------------------------------------------
+def stacked_transitions(demos: Sequence[Demonstration]) -> tuple[np.ndarray, np.ndarray]:
+    """All transitions, one demonstration after the other, and where each one starts
+    (``bounds[i] .. bounds[i + 1]``)."""
+    parts = [d.transitions() for d in demos]
+    bounds = np.zeros(len(parts) + 1, dtype=np.int64)
+    bounds[1:] = np.cumsum([len(p) for p in parts])
+    rows = np.concatenate(parts) if parts else np.zeros((0, 3), dtype=np.int64)
+    return np.ascontiguousarray(rows, dtype=np.int64), bounds
+
+
+@nb.njit(cache=True)
+def seed_model(transitions, width, height, model_next, model_out, cell_known, corner_cutting):
+    """Record the demonstrated transitions in a learner's model, as if it had made them."""
+    for i in range(transitions.shape[0]):
+        kernels.observe(
+            transitions[i, 0], transitions[i, 1], transitions[i, 2], MOVED, width, height,
+            model_next, model_out, cell_known, corner_cutting,
+        )  # fmt: skip
+
+
+@nb.njit(cache=True)
+def _demo_distance(width, height, sources, offsets, move_cost):
+    """``min_k (d_free(s, sources[k]) + offsets[k])`` for every node: Dijkstra on the
+    obstacle-free 8-grid from every source at once (what the map's size alone allows)."""
+    n = width * height
+    dist = np.full(n, np.inf)
+    heap = np.empty(n, dtype=np.int64)
+    pos = np.full(n, -1, dtype=np.int64)
+    key1 = np.empty(n)
+    key2 = np.zeros(n)
+    meta = np.zeros(1, dtype=np.int64)
+    for k in range(sources.shape[0]):
+        s = sources[k]
+        if offsets[k] < dist[s]:
+            dist[s] = offsets[k]
+            kernels.heap_set(heap, pos, key1, key2, meta, s, offsets[k], 0.0)
+    while meta[0] > 0:
+        u = heap[0]
+        kernels.heap_remove(heap, pos, key1, key2, meta, u)
+        for a in range(8):
+            t = kernels.free_target(u, a, width, height)
+            if t < 0:
+                continue
+            cand = dist[u] + move_cost[a]
+            if cand < dist[t]:
+                dist[t] = cand
+                kernels.heap_set(heap, pos, key1, key2, meta, t, cand, 0.0)
+    return dist
+
+
+def demo_advice(cells: int, transitions: np.ndarray, weight: float) -> np.ndarray:
+    """The look-ahead advice ``Psi(s, a)``: ``-weight`` for every move *not* demonstrated at a
+    demonstrated state, 0 elsewhere (a state-action potential, Wiewiora, Cottrell & Elkan 2003).
+    """
+    shown = np.zeros((cells, 8), dtype=bool)
+    shown[transitions[:, 0], transitions[:, 1]] = True
+    advice = np.zeros((cells, 8))
+    advice[shown.any(axis=1)[:, None] & ~shown] = -float(weight)
+    return advice
+
+
+def demo_potential(world: World, demos: Sequence[Demonstration], gamma: float, scale: float):
+    """The shaping potential ``Phi(s) = scale * gamma ** (D(s) - 1)``, ``Phi(goal) = 0``.
+
+    ``D(s) = min_k (d_free(s, s_k) + L_k)`` over the demonstrated cells ``s_k`` with ``L_k``
+    the demonstration's remaining cost from ``s_k`` (the least over every visit and every
+    demonstration): high near the demonstrations, rising along them towards the goal. Uses only
+    the demonstrated cells and the map's size.
+    """
+    remaining: dict[int, float] = {}
+    costs = np.asarray(world.move_cost, dtype=np.float64)
+    for demo in demos:
+        nodes = demo.nodes
+        left = 0.0
+        remaining[nodes[-1]] = 0.0
+        for k in range(demo.steps - 1, -1, -1):
+            left += float(costs[demo.moves[k]])
+            remaining[nodes[k]] = min(remaining.get(nodes[k], math.inf), left)
+    sources = np.array(list(remaining), dtype=np.int64)
+    offsets = np.array([remaining[s] for s in remaining], dtype=np.float64)
+    height, width = world.shape
+    dist = _demo_distance(width, height, sources, offsets, costs)
+    phi = scale * gamma ** (dist - 1.0)
+    phi[world.goal] = 0.0
+    return phi
+
+
+# --- the Q learners' set-up with demonstrations -----------------------------------------------
+def replay_boost(init: str, transitions: np.ndarray) -> float:
+    """The factor on a demonstrated move's target in the replay before the first episode: ``1``
+    except under the ``heuristic`` init, where it is ``1 + min(TIE_BREAK, TIE_BREAK_TOTAL /
+    steps)``: among moves the table ranks equal the demonstrated one wins, the table stays an
+    upper bound of ``Q*`` (raised, never lowered), and the raise compounded along the longest
+    chain stays below TIE_BREAK_TOTAL."""
+    if init != "heuristic" or len(transitions) == 0:
+        return 1.0
+    return 1.0 + min(TIE_BREAK, TIE_BREAK_TOTAL / len(transitions))
+
+
+def prepare_q_learner(world, demos, q, wstamp, model_next, model_out, cell_known, settings, disc,
+                      goal_reward, cert):  # fmt: skip
+    """Seed (and, for ``zero`` / ``random``, shape) a Q learner with ``demos``, in place.
+
+    Returns ``(stats, certified)``: ``certified`` is the learner's own stop certificate,
+    checked on the seeded table and model before the first episode.
+    """
+    height, width = world.shape
+    transitions, bounds = stacked_transitions(demos)
+    seed_model(transitions, width, height, model_next, model_out, cell_known,
+               bool(world.corner_cutting))  # fmt: skip
+    shaping = settings["demo_shaping"]
+    if shaping:  # shaping in its initialisation form (Wiewiora 2003): the table stays unshaped
+        q += demo_potential(world, demos, settings["gamma"], shaping)[:, None]
+        q += demo_advice(world.cells, transitions, ADVICE_SHARE * shaping)
+    passes = kernels.replay_transitions(
+        q, wstamp, transitions, bounds, world.goal, disc, goal_reward, settings["alpha"],
+        MAX_REPLAY_PASSES, replay_boost(settings["init"], transitions),
+    )  # fmt: skip
+    certified = _certified(world, q, model_next, model_out, cell_known, disc, goal_reward, cert)
+    stats = {"demo_transitions": len(transitions), "demo_replay_passes": int(passes)}
+    return stats, certified
+
+
+def _certified(world, q, model_next, model_out, cell_known, disc, goal_reward, cert) -> bool:
+    """The Q learners' stop certificate (as in :func:`kernels.q_chunk`), before any episode."""
+    height, width = world.shape
+    seen = np.zeros(world.cells, dtype=np.int64)
+    stamp = np.zeros(1, dtype=np.int64)
+    move_cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
+    cost, disc_last, last = kernels.observed_greedy_cost(
+        q, world.start, world.goal, model_next, model_out, move_cost, disc, seen, stamp
+    )
+    if not cost < np.inf:
+        return False
+    if cert == kernels.CERT_Q_BOUND:
+        value = disc_last * goal_reward[last]
+        bound = float(q[world.start].max())
+        return bound - value <= kernels.CERT_TOL * abs(bound)
+    if cert == kernels.CERT_MODEL:
+        lower = kernels.model_lower_bound(
+            world.start, world.goal, width, height, move_cost, model_next, model_out, cell_known,
+            bool(world.corner_cutting), world.metric == "octile",
+        )  # fmt: skip
+        return cost <= lower + kernels.CERT_TOL * max(1.0, lower)
+    return False
+
+
+def resolve_demo_settings(kind: str, settings: dict, demos: tuple, shaping) -> None:
+    """Add ``demos`` (how many) and ``demo_shaping`` (the potential's scale) to ``settings``."""
+    if shaping is not None:
+        if isinstance(shaping, bool) or not isinstance(shaping, (int, float, np.number)):
+            raise InputError(f"demo_shaping must be a number in [0, 1], got {shaping!r}")
+        shaping = float(shaping)
+        if not 0.0 <= shaping <= 1.0:
+            raise InputError(f"demo_shaping must be in [0, 1], got {shaping!r}")
+        if not demos:
+            raise InputError("demo_shaping applies only with demonstrations (demos=[...])")
+        if shaping > 0 and kind == "dyna":
+            raise InputError(
+                "demo_shaping does not apply to learner 'dyna' (it plans with undiscounted "
+                "costs on its learned model; no reward to shape)"
+            )
+        if shaping > 0 and settings.get("init") == "heuristic":
+            raise InputError(
+                "demo_shaping does not apply to init='heuristic': its table must stay an upper "
+                "bound of Q* for the stop rule, and a demonstration only gives lower bounds"
+            )
+    elif demos and kind == "q" and settings.get("init") != "heuristic":
+        shaping = DEFAULT_SHAPING
+    settings["demos"] = len(demos)
+    settings["demo_shaping"] = (shaping or 0.0) if demos and kind == "q" else None
+
+
+def mark_unseeded(result, demos: tuple):
+    """A ``dyna`` result with ``stats['demo_model_seeded'] = False`` when demos were given."""
+    if not demos:
+        return result
+    return replace(result, stats={**result.stats, "demo_model_seeded": False})
