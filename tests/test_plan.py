@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from qpath import Grid, NoPathError, astar_path, cost_to_goal, path_cost, shortest_path
-from qpath.cli import _matches_scen
+from qpath.bench import matches_scen
 from qpath.mapio import load_scenarios
 
 from .conftest import LARGE_MAPS, SMALL_MAPS, movingai_file
@@ -133,7 +133,7 @@ def _check_scenarios(name: str, sample: int | None) -> None:
         by_field = field_cache[sc.goal][sc.start]
         cost = shortest_path(grid, sc.start, sc.goal).cost
         assert cost == pytest.approx(by_field, abs=1e-9)
-        if not _matches_scen(cost, sc.optimal):
+        if not matches_scen(cost, sc.optimal):
             mismatches.append((sc.index, sc.optimal, cost))
     assert not mismatches, mismatches[:5]
 

@@ -44,7 +44,8 @@ examples:
   qpath solve examples/paper-8x8.txt --save policy.npz --plot path.png
   qpath solve examples/paper-10x10.txt --learner q --init random \
       --demo-path "30 20 11 12 13 24 35 36 37 38 39"
-  qpath solve examples/paper-10x10.txt --learner q --init random --demo examples/paper-10x10-demo.txt
+  qpath solve examples/paper-10x10.txt --learner q --init random \
+      --demo examples/paper-10x10-demo.txt
 
 A demonstration (--demo FILE: one cell a line, node number or row,col, '#' comments, or a JSON
 list of cells; --demo-path "CELL CELL ...") is a path from the start to the goal shown to the
@@ -199,9 +200,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FILE", help="write here (.txt, .map, .json)")
     p.set_defaults(run=_cmd_gen)
 
+    from .bench_cli import add_bench_parser
     from .robot.cli import add_robot_parser
     from .web.cli import add_serve_parser
 
+    add_bench_parser(sub)
     add_robot_parser(sub)
     add_serve_parser(sub)
     return parser
@@ -277,6 +280,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _plan_scenarios(args: argparse.Namespace) -> int:
     """``qpath plan FILE.scen``: referee against the scenario file's optimal lengths."""
+    from .bench import matches_scen
     from .mapio import load_scenarios
     from .plan import shortest_path
 
@@ -293,7 +297,7 @@ def _plan_scenarios(args: argparse.Namespace) -> int:
             cost = shortest_path(g, metric="octile").cost
         except NoPathError:
             cost = float("inf")
-        ok = _matches_scen(cost, sc.optimal)
+        ok = matches_scen(cost, sc.optimal)
         bad += not ok
         rows.append(
             {
@@ -320,11 +324,6 @@ def _plan_scenarios(args: argparse.Namespace) -> int:
             )
         print(f"{len(rows) - bad} of {len(rows)} scenarios match the .scen optimal length")
     return 1 if bad else 0
-
-
-def _matches_scen(cost: float, optimal: float) -> bool:
-    """Equal within the .scen files' printed precision (1e-3 relative, or 0.006 absolute)."""
-    return abs(cost - optimal) <= max(1e-3 * abs(optimal), 0.006)
 
 
 class _Progress:

@@ -1,0 +1,257 @@
+"""``qpath bench``: the command-line face of :mod:`qpath.bench` (parsing, progress bar, tables).
+
+:func:`add_bench_parser` adds the ``bench`` sub-command to the ``qpath`` parser; its handler
+``args.run(args) -> int`` returns 0 when every row is optimal and 1 otherwise. Bad input raises
+:class:`~qpath.errors.InputError` (exit code 2 in :func:`qpath.cli.main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from typing import TextIO
+
+from .errors import InputError, NoPathError, QpathError
+
+__all__ = ["add_bench_parser", "format_summary", "main"]
+
+BENCH_EPILOG = """\
+examples:
+  qpath bench maps/den201d.map.scen --solver referee dyna --sample 20
+  qpath bench maps/*.scen --sample 50 --out bench.jsonl        resumable: run it again to go on
+  qpath bench maps/*.scen --sample 50 --backend ray --ray-address auto
+  qpath bench maps/arena.map.scen --json > arena.json
+
+The map is found next to each .scen (by the path or the bare name the .scen gives).
+--sample N takes N evenly spaced scenarios of each file (the middle of N equal slices); the
+learner's seed for scenario i is derived from --seed and i only, so --workers and --backend do
+not change the results. Each row is checked against the exact referee; a row is optimal when the
+solver's path is legal, as short as the referee's and matches the .scen length (1e-3 relative or
+0.006 absolute). 'ratio' is the solver's median seconds over the median of one referee query
+(fresh grid: move graph + Dijkstra) timed beside it in the same worker and run.
+Exit code 0 when every row is optimal, 1 otherwise."""
+
+
+def _formatter(prog: str) -> argparse.HelpFormatter:
+    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+
+
+def _learner_names() -> str:
+    try:
+        from .learn import DEFAULT_LEARNER, LEARNERS
+    except ImportError:  # pragma: no cover - learners always ship with qpath
+        return "referee"
+    return ", ".join(["referee", *LEARNERS]) + f"; default: {DEFAULT_LEARNER}"
+
+
+def add_bench_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``bench`` to ``subparsers`` (of ``qpath``'s parser); returns the new parser."""
+    from .bench import BACKENDS, DEFAULT_TIME_LIMIT
+
+    p = subparsers.add_parser(
+        "bench",
+        help="run the referee and learners on Moving AI scenario files",
+        description="Run solvers on the scenarios of Moving AI .scen files, check every path "
+        "against the exact referee, and print a summary per map and solver.",
+        epilog=BENCH_EPILOG,
+        formatter_class=_formatter,
+    )
+    p.add_argument("scen", nargs="+", metavar="SCEN", help="Moving AI .scen file(s)")
+    p.add_argument(
+        "--solver",
+        action="extend",
+        nargs="+",
+        metavar="NAME",
+        help=f"solver(s) to run ({_learner_names()})",
+    )
+    p.add_argument("--sample", type=int, metavar="N", help="N evenly spaced scenarios per file")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="run seed (default 0)")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=DEFAULT_TIME_LIMIT,
+        metavar="S",
+        help=f"seconds per scenario for a learner (default {DEFAULT_TIME_LIMIT:g})",
+    )
+    p.add_argument(
+        "--workers", type=int, metavar="N", help="parallel processes (default: all cores)"
+    )
+    p.add_argument("--backend", choices=BACKENDS, default="local", help="local processes or Ray")
+    p.add_argument(
+        "--ray-address",
+        metavar="ADDR",
+        help="existing Ray cluster (e.g. auto, ray://host:10001); default: a local one",
+    )
+    p.add_argument(
+        "--out",
+        metavar="FILE",
+        help="append rows to FILE (.csv or .jsonl) as they finish; rerun to resume",
+    )
+    p.add_argument("--json", action="store_true", help="print rows and summary as one JSON object")
+    p.set_defaults(run=run_bench_command)
+    return p
+
+
+def run_bench_command(args: argparse.Namespace) -> int:
+    """The handler of ``qpath bench``."""
+    from .bench import run_bench
+
+    bar = _ProgressBar(sys.stderr) if _is_tty(sys.stderr) else None
+    try:
+        result = run_bench(
+            args.scen,
+            solvers=args.solver,
+            sample=args.sample,
+            seed=args.seed,
+            workers=args.workers,
+            backend=args.backend,
+            ray_address=args.ray_address,
+            time_limit=args.time_limit,
+            out=args.out,
+            progress=bar,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.json:
+        print(json.dumps(result.to_json()))
+    else:
+        print(format_summary(result.summary), end="")
+        _print_failures(result.rows)
+        done = len(result.rows) - result.resumed
+        where = f" ({result.resumed} from {args.out})" if result.resumed else ""
+        optimal = sum(bool(r["optimal"]) for r in result.rows)
+        print(f"{len(result.rows)} rows{where}, {done} run now: {optimal} optimal")
+    return 0 if all(r["optimal"] for r in result.rows) else 1
+
+
+def _is_tty(stream: TextIO) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def _number(value: float | None, digits: int = 1) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _seconds(value: float | None) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.4f}" if value < 10 else f"{value:.1f}"
+
+
+def format_summary(summary: Sequence[dict]) -> str:
+    """The summary as a fixed-width text table (one line per map and solver)."""
+    head = (
+        f"{'map':<16} {'solver':<9} {'rows':>5} {'optimal':>8} {'episodes':>8} {'p95':>7} "
+        f"{'steps/mv':>8} {'seconds':>8} {'p95':>8} {'referee':>8} {'ratio':>7}"
+    )
+    lines = [head]
+    for s in summary:
+        ratio = "-" if s["time_ratio"] is None else f"{s['time_ratio']:.1f}x"
+        lines.append(
+            f"{s['map']:<16} {s['solver']:<9} {s['scenarios']:>5} "
+            f"{100 * s['optimal_rate']:>7.1f}% {_number(s['episodes_median']):>8} "
+            f"{_number(s['episodes_p95']):>7} {_number(s['env_steps_per_path_step'], 2):>8} "
+            f"{_seconds(s['seconds_median']):>8} {_seconds(s['seconds_p95']):>8} "
+            f"{_seconds(s['referee_seconds']):>8} {ratio:>7}"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _print_failures(rows: Sequence[dict], limit: int = 20) -> None:
+    bad = [r for r in rows if not r["optimal"]]
+    if not bad:
+        return
+    print(f"\nnot optimal ({len(bad)}):")
+    for r in bad[:limit]:
+        if r["cost"] is None:
+            what = "no path"
+        elif r["reached_goal"]:
+            what = f"cost {r['cost']:.6g}, optimal {r['scen_optimal']:.6g}"
+        else:
+            what = f"its path ends after {r['path_moves']} moves, not at the goal"
+        print(
+            f"  {r['map']} #{r['index']} {r['solver']}: {r['reason']} "
+            f"({what}; {r['episodes']} episodes, {r['seconds']:.3g} s)"
+        )
+    if len(bad) > limit:
+        print(f"  ... and {len(bad) - limit} more (see --out or --json)")
+    print()
+
+
+class _ProgressBar:
+    """A one-line progress bar on a terminal: rows done, rows not optimal, elapsed, time left."""
+
+    def __init__(self, stream: TextIO, width: int = 24) -> None:
+        self.stream = stream
+        self.width = width
+        self.started = time.monotonic()
+        self.first = 0
+        self.bad = 0
+        self.last = 0.0
+        self.shown = False
+
+    def __call__(self, done: int, total: int, row: dict | None) -> None:
+        if row is None:
+            self.first = done
+        elif not row["optimal"]:
+            self.bad += 1
+        now = time.monotonic()
+        if row is not None and done < total and now - self.last < 0.1:
+            return
+        self.last = now
+        elapsed = now - self.started
+        new = done - self.first
+        left = "?" if new == 0 else _clock(elapsed / new * (total - done))
+        filled = self.width if total == 0 else self.width * done // total
+        bar = "#" * filled + "." * (self.width - filled)
+        self.stream.write(
+            f"\rbench [{bar}] {done}/{total}  {self.bad} not optimal  "
+            f"{_clock(elapsed)} elapsed, ~{left} left \x1b[K"
+        )
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _clock(seconds: float) -> str:
+    minutes, secs = divmod(int(seconds), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m qpath.bench_cli ARGS``: the same as ``qpath bench ARGS``."""
+    parser = argparse.ArgumentParser(prog="qpath")
+    add_bench_parser(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["bench", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return args.run(args)
+    except InputError as exc:
+        print(f"qpath: error: {exc}", file=sys.stderr)
+        return 2
+    except NoPathError as exc:
+        print(f"qpath: {exc}", file=sys.stderr)
+        return 1
+    except QpathError as exc:
+        print(f"qpath: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("qpath: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
