@@ -21,9 +21,12 @@ After the round every path of cost ``<= U`` runs through explored cells only, so
 exact for it; a sweep gives ``V(start)``, and if ``V(start) <= U`` the model's best path from the
 start is a real, optimal path. The robot then walks it from the start to the goal, which ends
 the episode with every move of the path tried. Otherwise the next round explores a larger
-region: ``U = max(V(start), last U) * (1 + slack)``, the slack growing fourfold each round, so
-the number of rounds grows only with the log of how much longer than the straight line the
-path is. A round that never got next to the goal cannot contain a path, so it needs no sweep.
+region: ``U = max(lower bound of V(start), last U) * (1 + slack)``, the slack growing fourfold
+each round, so the number of rounds grows only with the log of how much longer than the
+straight line the path is. A later round walks only to where earlier ones left moves out: a
+cell whose whole depth-first subtree left nothing out is done for good. A round that never got
+next to the goal cannot contain a path, so it needs no sweep, and the sweep after a round stops
+once its order passes ``U`` (all it has to tell is whether ``V(start) <= U``).
 ``V(start) = inf`` proves the goal unreachable.
 
 Stop certificate (checked at the end of each episode): the greedy path from the start uses only
@@ -49,6 +52,7 @@ from .kernels import (
     FREE,
     OUT_OF_STEPS,
     RUNNING,
+    SQRT2,
     UNKNOWN,
     UNREACHABLE,
     distance,
@@ -66,12 +70,18 @@ DECIDE, EXPLORE, WALK, RETURN, HEAD = 0, 1, 2, 3, 4
 #: ``SLACK_GROWTH`` with every round that does not certify.
 FIRST_SLACK = 0.05
 SLACK_GROWTH = 4.0
-#: ``bounds`` (float64[4]): the largest bound explored completely from the start, the next slack,
-#: the last round's bound, the slack's growth. ``state`` (int64[3]): the round number; whose
-#: values ``g`` holds (1: the current model's for the start, 2: for the robot where it last
-#: swept, 0: out of date); 1 once the robot heads straight for the goal in every episode.
-EXPLORED, SLACK, LAST, GROWTH = 0, 1, 2, 3
-ROUND, FRESH, HEADING = 0, 1, 2
+#: Rounds in a row without a step after which exploring is given up (see :func:`dyna_chunk`).
+IDLE_ROUNDS = 40
+#: ``bounds`` (float64[5]): the largest bound explored completely from the start, the next slack,
+#: the last round's bound, the slack's growth, the best lower bound of ``V(start)`` so far.
+#: ``state`` (int64[4]): the round number; whose values ``g`` holds (1: the current model's for
+#: the start, 2: for the robot where it last swept, 0: out of date); 1 once the robot heads
+#: straight for the goal in every episode; 1 once a round reached a cell next to the goal.
+EXPLORED, SLACK, LAST, GROWTH, LOWER = 0, 1, 2, 3, 4
+ROUND, FRESH, HEADING, TOUCHED = 0, 1, 2, 3
+#: ``stack_flag`` of an exploration stack entry: nothing deferred in its subtree so far,
+#: something deferred, a cell entered again (already explored) and left at once.
+DONE_BELOW, DEFERRED_BELOW, REVISIT = 0, 1, 2
 #: What the learner knows of a move, ``learned[s, a]``: never tried, tried and it went where it
 #: would in free space, tried and it did not (a hit, or it went elsewhere). The cell it ends in
 #: is not kept: for the model only "goes where free space says" matters.
@@ -81,13 +91,16 @@ UNTRIED, WENT, FAILED = -1, 0, 1
 @nb.njit(cache=True)
 def sweep(
     start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap, pos, key1,
-    learned, cell_known,
+    learned, cell_known, limit,
 ):  # fmt: skip
     """``V`` of the learned model, backwards from the goal in order of ``V(s) + h(start, s)``,
-    until ``V(start)`` is final. Returns the number of expansions.
+    until ``V(start)`` is final, or until that order passes ``limit`` (then ``V(start) > limit``
+    is all that is needed). Returns ``(expansions, lower)``: ``lower`` is ``V(start)``, or a lower
+    bound of it above ``limit`` if the limit stopped the sweep, or ``inf`` if the goal is
+    unreachable in the model.
 
-    ``g[s]`` is ``V(s)`` for every expanded state, ``inf`` for the rest (``g[start] = inf``:
-    the goal is unreachable in the model). Expansions follow D* Lite / A*: the states on every
+    ``g[s]`` is ``V(s)`` for every expanded state, ``inf`` for the rest. Expansions follow D* Lite
+    / A*: the states on every
     optimal path from the start are expanded, so the greedy path from the start over ``g`` is
     optimal. ``tentative`` (the best value found so far, also the heap's second key), ``heap``,
     ``pos`` (place in the heap, ``-1`` never queued, ``-2`` expanded) and ``key1`` are scratch.
@@ -103,8 +116,12 @@ def sweep(
     pos[goal] = 0
     size = 1
     expansions = 0
+    lower = np.inf
     while size > 0:
         u = heap[0]
+        if key1[u] > limit:
+            lower = key1[u]
+            break
         pos[u] = -2  # expanded
         size -= 1
         if size > 0:  # the last entry to the root, sifted down
@@ -134,6 +151,7 @@ def sweep(
         g[u] = value
         expansions += 1
         if u == start:
+            lower = value
             break
         ur = u // width
         uc = u - ur * width
@@ -178,7 +196,7 @@ def sweep(
                         break
                 heap[i] = w
                 pos[w] = i
-    return expansions
+    return expansions, lower
 
 
 @nb.njit(cache=True)
@@ -333,6 +351,8 @@ def dyna_chunk(
     stack,
     stack_move,
     stack_next,
+    stack_flag,
+    done,
     state,
     bounds,
     max_episode_steps,
@@ -365,9 +385,10 @@ def dyna_chunk(
         depth = 0  # the exploration stack (EXPLORE) or the path walked so far (WALK, RETURN)
         phase = DECIDE
         bound = 0.0
-        rooted = False  # this round started at the start
-        touched = False  # ... reached a cell with a move into the goal not known to fail
-        deferred = False  # ... left out a move into a cell past the bound
+        deferred = False  # this round left out a move into a cell past the bound
+        one_way = False  # ... or into a cell known to have no way back
+        idle = 0  # decisions in a row without a step in between
+        last_steps = -1
         if state[HEADING] == 1:
             phase = HEAD
         while robot != goal and length < max_episode_steps and steps < step_budget:
@@ -380,8 +401,8 @@ def dyna_chunk(
                 if state[FRESH] == 0:
                     counters[0] += sweep(
                         robot, goal, width, height, move_cost, octile, corner_cutting, g,
-                        tentative, heap, pos, key1, learned, cell_known,
-                    )  # fmt: skip
+                        tentative, heap, pos, key1, learned, cell_known, np.inf,
+                    )[0]  # fmt: skip
                     counters[2] += 1
                     state[FRESH] = 1 if robot == start else 2  # 2: values for the robot
                     if not g[robot] < np.inf:
@@ -410,6 +431,13 @@ def dyna_chunk(
                 if state[FRESH] == 1 and not g[start] < np.inf:
                     status = UNREACHABLE
                     break
+                idle = idle + 1 if steps == last_steps else 0
+                last_steps = steps
+                if idle > IDLE_ROUNDS:  # (a safeguard: no known world comes here)
+                    state[HEADING] = 1
+                    state[FRESH] = 0
+                    phase = HEAD
+                    continue
                 if (
                     robot == start
                     and state[FRESH] == 1
@@ -422,17 +450,17 @@ def dyna_chunk(
                     phase = WALK  # the explored region proves the start's path optimal
                     depth = 0
                     continue
-                value = g[start] if g[start] < np.inf else 0.0
+                value = bounds[LOWER] if bounds[LOWER] < np.inf else 0.0
                 bound = max(value, bounds[LAST]) * (1.0 + bounds[SLACK])
                 bounds[SLACK] *= bounds[GROWTH]
                 bounds[LAST] = bound
                 state[ROUND] += 1
                 counters[3] += 1
-                rooted = robot == start
-                touched = False
                 deferred = False
+                one_way = False
                 stack[0] = robot
                 stack_next[0] = 0
+                stack_flag[0] = DONE_BELOW
                 visit[robot] = state[ROUND]
                 depth = 1
                 phase = EXPLORE
@@ -455,28 +483,46 @@ def dyna_chunk(
                     if known < 0:
                         continue
                     if t == goal:
-                        touched = True
+                        state[TOUCHED] = 1
                         continue
                     if through[t] > bound:
                         deferred = True
+                        stack_flag[depth - 1] = DEFERRED_BELOW
                         continue
-                    if known > 0 and visit[t] == state[ROUND]:
+                    if known > 0 and (visit[t] == state[ROUND] or done[t] == 1):
+                        continue
+                    if learned[t, (b + 4) & 7] == FAILED:  # (never in a grid world)
+                        one_way = True
                         continue
                     a = b
                     break
                 stack_next[depth - 1] = k
                 back = a < 0
                 if back:  # every move of u is done: back where it came from
+                    flag = stack_flag[depth - 1]
+                    if flag == DONE_BELOW:
+                        done[u] = 1  # nothing left to explore from u, for any larger bound
+                    elif flag == DEFERRED_BELOW and depth > 1:
+                        stack_flag[depth - 2] = DEFERRED_BELOW
                     if depth == 1:  # the round is over
-                        if rooted:
-                            bounds[EXPLORED] = bound
-                        if touched or not deferred or not rooted:
-                            counters[0] += sweep(
+                        if one_way and not deferred:  # exploring cannot finish in this world
+                            state[HEADING] = 1
+                            state[FRESH] = 0
+                            phase = HEAD
+                            continue
+                        # nothing left out: every cell the start can reach is explored
+                        bounds[EXPLORED] = bound if deferred else np.inf
+                        if state[TOUCHED] == 1 or not deferred:
+                            # the values, as far as they can prove the path: up to the bound
+                            limit = bound if deferred else np.inf
+                            expanded, lower = sweep(
                                 start, goal, width, height, move_cost, octile, corner_cutting,
-                                g, tentative, heap, pos, key1, learned, cell_known,
+                                g, tentative, heap, pos, key1, learned, cell_known, limit,
                             )  # fmt: skip
+                            counters[0] += expanded
                             counters[2] += 1
-                            state[FRESH] = 1
+                            bounds[LOWER] = max(bounds[LOWER], lower)
+                            state[FRESH] = 1 if g[start] < np.inf or lower == np.inf else 0
                         phase = DECIDE
                         continue
                     a = (stack_move[depth - 1] + 4) & 7
@@ -492,19 +538,21 @@ def dyna_chunk(
                 if out == MOVED and s2 == t:
                     if back:
                         depth -= 1
-                    else:  # a cell visited before in this round is left again at once
+                    else:  # a cell visited before (or done with) is left again at once
+                        again = visit[t] == state[ROUND] or done[t] == 1
                         stack[depth] = t
                         stack_move[depth] = a
-                        stack_next[depth] = 8 if visit[t] == state[ROUND] else 0
+                        stack_next[depth] = 8 if again else 0
+                        stack_flag[depth] = REVISIT if again else DONE_BELOW
                         visit[t] = state[ROUND]
                         depth += 1
                     robot = t
                     continue
                 counters[1] += 1
                 state[FRESH] = 0
-                if back or s2 != robot:  # the way back is lost: a new round from here
+                if back or s2 != robot:  # the way back is lost: the episode is over
                     robot = s2
-                    phase = DECIDE
+                    break
                 continue
             if phase == WALK:
                 a = path_move[robot]
@@ -533,17 +581,19 @@ def dyna_chunk(
                 continue
             # not what the model said: new values; back to the start, or lost
             counters[1] += 1
-            counters[0] += sweep(
+            expanded, lower = sweep(
                 start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap,
-                pos, key1, learned, cell_known,
+                pos, key1, learned, cell_known, np.inf,
             )  # fmt: skip
+            counters[0] += expanded
             counters[2] += 1
+            bounds[LOWER] = max(bounds[LOWER], lower)
             state[FRESH] = 1
             if phase == WALK and s2 == robot:
                 phase = RETURN
-            else:
+            else:  # the way back is lost: the episode is over
                 robot = s2
-                phase = DECIDE
+                break
         out_return[episodes] = -walked
         out_length[episodes] = length
         out_hits[episodes] = hits
@@ -551,11 +601,13 @@ def dyna_chunk(
         if status == UNREACHABLE:
             break
         if state[FRESH] != 1:
-            counters[0] += sweep(
+            expanded, lower = sweep(
                 start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap,
-                pos, key1, learned, cell_known,
+                pos, key1, learned, cell_known, np.inf,
             )  # fmt: skip
+            counters[0] += expanded
             counters[2] += 1
+            bounds[LOWER] = max(bounds[LOWER], lower)
             state[FRESH] = 1
         if not g[start] < np.inf:
             status = UNREACHABLE
@@ -582,34 +634,61 @@ def through_bounds(start, goal, width, height, octile):
 
 
 @nb.njit(cache=True)
-def dyna_q_table(width, height, move_cost, g, learned, cell_known, corner_cutting):
+def dyna_q_table(width, height, goal, octile, move_cost, g, learned, cell_known, corner_cutting):
     """``q[s, a] = -(c_a + V(s'))`` in the learned model; a known hit stays at ``s``.
 
-    ``V`` is what the last sweep computed (``inf`` where it did not reach): its first argmax from
-    the start is the greedy path of the learner, the only part the stop certificate is about.
+    ``V`` is what the last sweep computed, ``inf`` where it did not reach: the first argmax from
+    the start is the learner's greedy path, the only part the stop certificate is about. A row
+    the sweep reached no part of holds the free-space estimate ``V(s') = h(s', goal)`` instead
+    (the model's optimistic guess there); a cell known to be blocked gets ``-inf`` throughout.
     """
     q = np.empty((width * height, 8))
     offset = DELTA_ROW * width + DELTA_COL
+    goal_row = goal // width
+    goal_col = goal - goal_row * width
     for row in range(height):
         for col in range(width):
             s = row * width + col
-            stay = g[s]
+            if cell_known[s] == BLOCKED:
+                for a in range(8):
+                    q[s, a] = -np.inf
+                continue
+            reached = g[s] < np.inf
+            a = 0
+            while not reached and a < 8:
+                r2 = row + DELTA_ROW[a]
+                c2 = col + DELTA_COL[a]
+                if 0 <= r2 < height and 0 <= c2 < width and g[s + offset[a]] < np.inf:
+                    reached = True
+                a += 1
             for a in range(8):
                 r2 = row + DELTA_ROW[a]
                 c2 = col + DELTA_COL[a]
                 t = s + offset[a]
-                known = learned[s, a]
                 if r2 < 0 or r2 >= height or c2 < 0 or c2 >= width:
-                    t = -1
-                elif known >= 0:
-                    if known != WENT:
-                        t = -1
+                    t = s
+                elif not reached:
+                    if cell_known[t] == BLOCKED:
+                        t = s
+                elif learned[s, a] >= 0:
+                    if learned[s, a] != WENT:
+                        t = s
                 elif cell_known[t] == BLOCKED:
-                    t = -1
+                    t = s
                 elif not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
                     side1 = cell_known[s + DELTA_COL[a]]
                     side2 = cell_known[s + DELTA_ROW[a] * width]
                     if side1 == BLOCKED or side2 == BLOCKED:
-                        t = -1
-                q[s, a] = -(move_cost[a] + (g[t] if t >= 0 else stay))
+                        t = s
+                if reached:
+                    value = g[t]
+                else:  # h(t, goal), without a division
+                    if t == s:
+                        r2 = row
+                        c2 = col
+                    dr = abs(r2 - goal_row)
+                    dc = abs(c2 - goal_col)
+                    lo = min(dr, dc)
+                    value = (dr + dc - 2 * lo) + SQRT2 * lo if octile else float(dr + dc - lo)
+                q[s, a] = -(move_cost[a] + value)
     return q

@@ -578,18 +578,22 @@ def _run_dyna(spec, world, settings, progress) -> TrainingResult:
     stack = np.empty(cells + 1, dtype=np.int32)
     stack_move = np.empty(cells + 1, dtype=np.int8)
     stack_next = np.empty(cells + 1, dtype=np.int8)
-    state = np.zeros(3, dtype=np.int64)  # see dstar.ROUND, dstar.FRESH, dstar.HEADING
-    bounds = np.zeros(4)  # see dstar.EXPLORED, dstar.SLACK, dstar.LAST, dstar.GROWTH
+    stack_flag = np.empty(cells + 1, dtype=np.int8)
+    done = np.zeros(cells, dtype=np.int8)  # 1: explored for good (nothing deferred below it)
+    state = np.zeros(4, dtype=np.int64)  # see dstar.ROUND, FRESH, HEADING, TOUCHED
+    bounds = np.zeros(5)  # see dstar.EXPLORED, dstar.SLACK, dstar.LAST, dstar.GROWTH, dstar.LOWER
     bounds[dstar.SLACK] = dstar.FIRST_SLACK
     bounds[dstar.GROWTH] = dstar.SLACK_GROWTH
     counters = np.zeros(4, dtype=np.int64)
 
     def run_sweep():
-        counters[0] += dstar.sweep(
+        expanded, lower = dstar.sweep(
             world.start, world.goal, width, height, cost, octile, cc, g, tentative, heap, pos,
-            key1, learned, cell_known,
+            key1, learned, cell_known, np.inf,
         )  # fmt: skip
+        counters[0] += expanded
         counters[2] += 1
+        bounds[dstar.LOWER] = max(bounds[dstar.LOWER], lower)
         state[dstar.FRESH] = 1
 
     run_sweep()
@@ -599,7 +603,8 @@ def _run_dyna(spec, world, settings, progress) -> TrainingResult:
         return dstar.dyna_chunk(
             world.next_node, world.outcome, queried, width, height, world.start, world.goal,
             cost, octile, cc, g, tentative, heap, pos, key1, learned, cell_known, seen, stamp,
-            path_move, through, visit, stack, stack_move, stack_next, state, bounds,
+            path_move, through, visit, stack, stack_move, stack_next, stack_flag, done, state,
+            bounds,
             settings["max_episode_steps"], budget, n, returns, lengths, hits, counters,
         )  # fmt: skip
 
@@ -608,8 +613,7 @@ def _run_dyna(spec, world, settings, progress) -> TrainingResult:
     t1 = time.perf_counter()
     if state[dstar.FRESH] != 1:  # stopped at a limit: values for the start
         run_sweep()
-    q = dstar.dyna_q_table(width, height, cost, g, learned, cell_known, cc)
-    q[cell_known == kernels.BLOCKED] = -np.inf
+    q = dstar.dyna_q_table(width, height, world.goal, octile, cost, g, learned, cell_known, cc)
     seconds += init_seconds + (time.perf_counter() - t1)
     stats = {
         "expansions": int(counters[0]),
