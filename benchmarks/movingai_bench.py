@@ -1,6 +1,6 @@
 """The Moving AI open set: every map, the referee and the learners, as a Markdown page.
 
-    python benchmarks/movingai_bench.py                        # writes benchmarks/MOVINGAI.md
+    python benchmarks/movingai_bench.py   # writes build/MOVINGAI.md (for BENCHMARKS.md)
     python benchmarks/movingai_bench.py --sample 5 --print     # a quick look, nothing written
 
 Each part of the page is one ``qpath bench`` run; the page prints its exact command. Rows go to
@@ -170,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--large-maps", nargs="*", default=list(LARGE_MAPS))
     parser.add_argument("--large-sample", type=int, default=10)
     parser.add_argument("--out-dir", type=Path, default=ROOT / "build" / "movingai-bench")
-    parser.add_argument("--write", type=Path, default=ROOT / "benchmarks" / "MOVINGAI.md")
+    parser.add_argument("--write", type=Path, default=ROOT / "build" / "MOVINGAI.md")
     parser.add_argument("--print", action="store_true", help="print the page, write nothing")
     parser.add_argument("--movingai", type=Path, default=MOVINGAI, help="the .scen/.map folder")
     parser.add_argument("--code", help="describe the code measured (default: git HEAD + changes)")
@@ -251,6 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.print:
         print(text)
     else:
+        args.write.parent.mkdir(parents=True, exist_ok=True)
         args.write.write_text(text)
         print(f"wrote {args.write}", file=sys.stderr)
     return 0

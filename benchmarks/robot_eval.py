@@ -1,7 +1,7 @@
 """The robot's compact tables side by side: train, evaluate on unseen maps, build for the 8051.
 
     python benchmarks/robot_eval.py                 # prints the Markdown fragment
-    python benchmarks/robot_eval.py -o benchmarks/ROBOT.md
+    python benchmarks/robot_eval.py -o build/ROBOT.md   # the robot part of BENCHMARKS.md
 
 Every figure comes from a ``qpath robot`` command run in-process (the same handlers as the CLI),
 and the fragment prints each command beside its figures. Both variants are trained with the same

@@ -11,7 +11,7 @@ environment kernels (:mod:`qpath.robot.kernels`) read the map and compute the se
 
 The paper's state is so aliased that bootstrapping from the (aliased) next state hurts: its table
 learns the expected immediate reward (``gamma = 0``); the ``sensors`` variant uses
-``gamma = 0.6`` (:func:`default_config`; both measured, see ``benchmarks/ROBOT.md``).
+``gamma = 0.6`` (:func:`default_config`; both measured, see ``BENCHMARKS.md``).
 
 After learning, the float table is quantised (:mod:`qpath.robot.table`) and the robot's run-time
 policy is *calibrated*: the kernels run each candidate (greedy, epsilon 0.1-0.3, Boltzmann at
