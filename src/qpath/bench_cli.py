@@ -14,8 +14,6 @@ import time
 from collections.abc import Sequence
 from typing import TextIO
 
-from .errors import InputError, NoPathError, QpathError
-
 __all__ = ["add_bench_parser", "format_summary", "main"]
 
 BENCH_EPILOG = """\
@@ -234,23 +232,9 @@ def _clock(seconds: float) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m qpath.bench_cli ARGS``: the same as ``qpath bench ARGS``."""
-    parser = argparse.ArgumentParser(prog="qpath")
-    add_bench_parser(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["bench", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return args.run(args)
-    except InputError as exc:
-        print(f"qpath: error: {exc}", file=sys.stderr)
-        return 2
-    except NoPathError as exc:
-        print(f"qpath: {exc}", file=sys.stderr)
-        return 1
-    except QpathError as exc:
-        print(f"qpath: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("qpath: interrupted", file=sys.stderr)
-        return 130
+    from .cli import main as qpath_main
+
+    return qpath_main(["bench", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":  # pragma: no cover
