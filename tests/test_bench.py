@@ -9,7 +9,7 @@ import os
 
 import pytest
 
-from qpath import bench, bench_cli, cli
+from qpath import bench, cli
 from qpath.bench import (
     ROW_FIELDS,
     deterministic,
@@ -28,10 +28,8 @@ from .conftest import movingai_file
 
 
 def bench_main(*argv: str) -> int:
-    """``qpath bench ARGV`` in-process (through the qpath CLI once the lead has hooked it in)."""
-    if "bench" in cli.build_parser().format_help():
-        return cli.main(["bench", *argv])
-    return bench_cli.main(list(argv))
+    """``qpath bench ARGV`` in-process."""
+    return cli.main(["bench", *argv])
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:

@@ -13,21 +13,16 @@ from pathlib import Path
 
 import pytest
 
-from qpath import cli
 from qpath.bench import deterministic, read_rows, row_key, run_bench
 
 from .conftest import movingai_file
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX signals")
 
-SAMPLE = 20
-
-
-def bench_command() -> list[str]:
-    """``python -m qpath bench`` (or the stand-alone module until the CLI has the command)."""
-    if "bench" in cli.build_parser().format_help():
-        return [sys.executable, "-m", "qpath", "bench"]
-    return [sys.executable, "-m", "qpath.bench_cli"]
+# A 512x512 map: every row costs at least a cold referee query there (~0.2 s), so the kill lands
+# in the middle of the run however fast the learner gets.
+MAP = "random512-10-0"
+SAMPLE = 6
 
 
 def complete_lines(path: Path) -> int:
@@ -49,10 +44,10 @@ def group_members(group: int) -> list[int]:
 
 
 def test_a_killed_run_resumes_without_losing_or_doubling_rows(tmp_path):
-    scen = str(movingai_file("lak303d.map.scen"))
+    scen = str(movingai_file(f"{MAP}.map.scen"))
     out = tmp_path / "rows.jsonl"
     args = [scen, "--solver", "dyna", "--sample", str(SAMPLE), "--seed", "1"]
-    command = [*bench_command(), *args, "--workers", "2", "--out", str(out)]
+    command = [sys.executable, "-m", "qpath", "bench", *args, "--workers", "2", "--out", str(out)]
     proc = subprocess.Popen(
         command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
     )
@@ -88,7 +83,7 @@ def test_a_killed_run_resumes_without_losing_or_doubling_rows(tmp_path):
     assert len(stored) == SAMPLE and len(set(keys)) == SAMPLE, "a row is lost or doubled"
     assert out.read_text().endswith("}\n")
 
-    whole = run_bench([scen], solvers=["dyna"], sample=SAMPLE, seed=1, workers=1)
+    whole = run_bench([scen], solvers=["dyna"], sample=SAMPLE, seed=1, workers=2)
     assert [deterministic(r) for r in resumed["rows"]] == [deterministic(r) for r in whole.rows]
     assert sorted(map(deterministic, stored), key=row_key) == [deterministic(r) for r in whole.rows]
     assert [deterministic(s) for s in resumed["summary"]] == [

@@ -49,6 +49,8 @@ def test_best_learner_is_optimal_on_512x512_scenarios(large_runs):
         # the table's first argmax from the start is that path, over the real map
         walk = greedy_path(result.q_table, grid, start=scenario.start, goal=scenario.goal)
         assert walk.nodes == result.nodes and walk.reached_goal
+        # and every free cell has a best move (no row of -inf but for cells proven blocked)
+        assert np.isfinite(result.q_table[~grid.blocked.ravel()].max(axis=1)).all()
 
 
 def test_best_learner_needs_few_episodes_and_few_sweeps_at_scale(large_runs):

@@ -64,7 +64,7 @@ from .world import DELTA_COL, DELTA_ROW, env_step
 #: corner cells are known before the diagonal is considered.
 ORDER = np.array([0, 2, 4, 6, 1, 3, 5, 7], dtype=np.int64)
 #: Phases of an episode: decide what to do next, explore a round, walk the start's path, walk
-#: back to the start.
+#: back to the start (after a surprise on the way), head straight for the goal (the fallback).
 DECIDE, EXPLORE, WALK, RETURN, HEAD = 0, 1, 2, 3, 4
 #: The first round's bound is ``V(start) * (1 + FIRST_SLACK)``; the slack grows by
 #: ``SLACK_GROWTH`` with every round that does not certify.
@@ -639,13 +639,14 @@ def dyna_q_table(width, height, goal, octile, move_cost, g, learned, cell_known,
 
     ``V`` is what the last sweep computed, ``inf`` where it did not reach: the first argmax from
     the start is the learner's greedy path, the only part the stop certificate is about. A row
-    the sweep reached no part of holds the free-space estimate ``V(s') = h(s', goal)`` instead
+    that would hold no finite value gets the free-space estimate ``V(s') = h(s', goal)`` instead
     (the model's optimistic guess there); a cell known to be blocked gets ``-inf`` throughout.
     """
     q = np.empty((width * height, 8))
     offset = DELTA_ROW * width + DELTA_COL
     goal_row = goal // width
     goal_col = goal - goal_row * width
+    target = np.empty(8, dtype=np.int64)
     for row in range(height):
         for col in range(width):
             s = row * width + col
@@ -653,23 +654,13 @@ def dyna_q_table(width, height, goal, octile, move_cost, g, learned, cell_known,
                 for a in range(8):
                     q[s, a] = -np.inf
                 continue
-            reached = g[s] < np.inf
-            a = 0
-            while not reached and a < 8:
-                r2 = row + DELTA_ROW[a]
-                c2 = col + DELTA_COL[a]
-                if 0 <= r2 < height and 0 <= c2 < width and g[s + offset[a]] < np.inf:
-                    reached = True
-                a += 1
+            reached = False
             for a in range(8):
                 r2 = row + DELTA_ROW[a]
                 c2 = col + DELTA_COL[a]
                 t = s + offset[a]
                 if r2 < 0 or r2 >= height or c2 < 0 or c2 >= width:
                     t = s
-                elif not reached:
-                    if cell_known[t] == BLOCKED:
-                        t = s
                 elif learned[s, a] >= 0:
                     if learned[s, a] != WENT:
                         t = s
@@ -680,15 +671,20 @@ def dyna_q_table(width, height, goal, octile, move_cost, g, learned, cell_known,
                     side2 = cell_known[s + DELTA_ROW[a] * width]
                     if side1 == BLOCKED or side2 == BLOCKED:
                         t = s
-                if reached:
-                    value = g[t]
-                else:  # h(t, goal), without a division
-                    if t == s:
-                        r2 = row
-                        c2 = col
+                target[a] = t
+                value = g[t]
+                q[s, a] = -(move_cost[a] + value)
+                reached = reached or value < np.inf
+            if not reached:  # h(target, goal), without a division
+                for a in range(8):
+                    r2 = row
+                    c2 = col
+                    if target[a] != s:
+                        r2 += DELTA_ROW[a]
+                        c2 += DELTA_COL[a]
                     dr = abs(r2 - goal_row)
                     dc = abs(c2 - goal_col)
                     lo = min(dr, dc)
                     value = (dr + dc - 2 * lo) + SQRT2 * lo if octile else float(dr + dc - lo)
-                q[s, a] = -(move_cost[a] + value)
+                    q[s, a] = -(move_cost[a] + value)
     return q
