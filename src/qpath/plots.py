@@ -244,7 +244,7 @@ def _draw_node_numbers(ax: Axes, grid: Grid) -> None:
 def _draw_arrows(ax: Axes, grid: Grid, q: np.ndarray) -> None:
     stride = max(1, math.ceil(max(grid.shape) / _MAX_ARROWS_PER_SIDE))
     rows, cols = np.indices(grid.shape)
-    undecided = np.ptp(q, axis=1).reshape(grid.shape) == 0
+    undecided = (q.max(axis=1) == q.min(axis=1)).reshape(grid.shape)  # all moves equal
     show = ~grid.blocked & ~undecided & (rows % stride == 0) & (cols % stride == 0)
     if not show.any():
         return

@@ -4,8 +4,9 @@ Learners (:data:`LEARNERS`, names used by the CLI):
 
 * ``q`` — the paper's one-step Q-learning (eq. 2) with Boltzmann exploration (eq. 4);
 * ``q-replay`` — the same plus backward replay of each finished episode (Lin 1992);
-* ``dyna`` (the default, :data:`DEFAULT_LEARNER`) — Dyna-Q with D* Lite-style prioritized
-  sweeping on the model learned from its own transitions.
+* ``dyna`` (the default, :data:`DEFAULT_LEARNER`) — model-based (Dyna): it tries untried moves
+  within a growing cost bound, plans by backward A* sweeps on the model learned from its own
+  moves (untried moves assumed free), then walks and certifies the planned path.
 
 A learner may also be shown demonstrations (:class:`Demonstration`, :func:`parse_demo`,
 :func:`read_demo`; see :mod:`qpath.learn.demo`): paths checked on the map before training, whose
