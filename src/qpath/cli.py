@@ -411,8 +411,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             }
         )
         return 0 if result.reached_goal else 1
+    episodes = _plural(result.episodes, "episode")
     print(
-        f"learner: {result.learner} ({result.stop_reason} after {result.episodes} episodes, "
+        f"learner: {result.learner} ({result.stop_reason} after {episodes}, "
         f"{result.env_steps:,} env steps, {_duration(result.train_seconds)})"
     )
     for d in demos:
@@ -439,6 +440,10 @@ def _read_demos(grid: Grid, args: argparse.Namespace) -> list:
         name = "--demo-path" if len(args.demo_path) == 1 else f"--demo-path #{index}"
         demos.append(demo_from_cells(cells, grid, source=name, **rule))
     return demos
+
+
+def _plural(count: int, word: str) -> str:
+    return f"{count} {word}" + ("" if count == 1 else "s")
 
 
 def _same_cost(a: float, b: float) -> bool:
