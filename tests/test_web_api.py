@@ -6,7 +6,6 @@ import importlib.util
 import io
 import json
 import socket
-import threading
 import time
 import warnings
 import zipfile
@@ -26,6 +25,8 @@ from qpath.mapio import format_ascii, generate, read_map
 from qpath.plan import shortest_path
 from qpath.web.app import create_app
 from qpath.web.store import Store
+
+from .conftest import serve_in_thread
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_10 = ROOT / "examples" / "paper-10x10.txt"
@@ -423,30 +424,14 @@ def test_runs_survive_a_restart_and_interrupted_runs_run_again(tmp_path):
 
 
 # --- fuzzing the OpenAPI schema -------------------------------------------------------------------
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
 @pytest.fixture
 def live_server(tmp_path):
     """The app under uvicorn on a free loopback port, in a thread."""
-    uvicorn = pytest.importorskip("uvicorn")
     app = create_app(
         tmp_path / "fuzz.db", max_concurrent=1, max_queued=3, run_time_limit=2, max_side=32
     )
-    port = _free_port()
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="error"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 30
-    while not server.started:
-        assert time.monotonic() < deadline and thread.is_alive(), "server did not start"
-        time.sleep(0.05)
-    yield f"http://127.0.0.1:{port}"
-    server.should_exit = True
-    thread.join(20)
+    with serve_in_thread(app) as url:
+        yield url
 
 
 def test_fuzzing_the_openapi_schema_finds_no_server_error(live_server):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -24,21 +23,17 @@ httpx = pytest.importorskip("httpx")
 from qpath.mapio import generate  # noqa: E402
 from qpath.plan import shortest_path  # noqa: E402
 
+from .conftest import free_port  # noqa: E402
+
 CLIENTS = 50
 FINAL = {"done", "failed", "cancelled"}
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 class ServerProcess:
     """``python -m qpath.web.cli`` on a free loopback port."""
 
     def __init__(self, db: Path, *extra: str) -> None:
-        self.port = _free_port()
+        self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.log = db.with_suffix(f".{self.port}.log")
         with self.log.open("wb") as log:

@@ -14,6 +14,8 @@ import time
 from collections.abc import Sequence
 from typing import TextIO
 
+from .cli import _formatter
+
 __all__ = ["add_bench_parser", "format_summary", "main"]
 
 BENCH_EPILOG = """\
@@ -31,10 +33,6 @@ solver's path is legal, as short as the referee's and matches the .scen length (
 0.006 absolute). 'ratio' is the solver's median seconds over the median of one referee query
 (fresh grid: move graph + Dijkstra) timed beside it in the same worker and run.
 Exit code 0 when every row is optimal, 1 otherwise."""
-
-
-def _formatter(prog: str) -> argparse.HelpFormatter:
-    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
 
 
 def _learner_names() -> str:

@@ -13,6 +13,7 @@ import math
 import sys
 from pathlib import Path
 
+from ..cli import _formatter
 from ..errors import InputError
 from ..grid import Grid
 
@@ -69,10 +70,6 @@ defaults: {motor}."""
 ACTIONS_EPILOG = """\
 example:
   qpath robot actions --json"""
-
-
-def _formatter(prog: str) -> argparse.HelpFormatter:
-    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
 
 
 def add_robot_parser(subparsers) -> argparse.ArgumentParser:
