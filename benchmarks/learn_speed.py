@@ -7,6 +7,7 @@ the best learner on every scenario of the small Moving AI maps and reports the o
 
     python benchmarks/learn_speed.py                  # the full tables (about a minute)
     python benchmarks/learn_speed.py --seeds 3 --quick
+    python benchmarks/learn_speed.py --throughput     # only the kernel throughput table
 """
 
 from __future__ import annotations
@@ -93,11 +94,14 @@ def learner_table(metric: str, seeds: int, quick: bool) -> None:
             )
 
 
-def throughput_table(steps: int) -> None:
+def throughput_table(steps: int, repeats: int = 3) -> None:
     """Raw kernel speed: the Q learners run a fixed budget of env steps on maps whose goal is
-    walled in, so no stop rule ends the run and the figure is the kernel's, not the set-up's."""
+    walled in, so no stop rule ends the run and the figure is the kernel's, not the set-up's.
+    Each row runs ``repeats`` seeds and gives the median rate and the range (a shared machine's
+    speed drifts between runs)."""
     print(f"\n### Kernel throughput: {steps:,} env steps, goal walled in (never reached)\n")
-    print("| map | learner | exploration | env steps | seconds | env steps/s |")
+    print(f"Median over {repeats} seeds, range in brackets.\n")
+    print("| map | learner | exploration | episodes | seconds | env steps/s |")
     print("|---|---|---|---|---|---|")
     for name, side in (("32x32", 32), ("256x256", 256)):
         grid = random_map(side, side, density=0.2, seed=0)
@@ -106,14 +110,19 @@ def throughput_table(steps: int) -> None:
         blocked[-1, -1] = False  # the goal, in the corner, behind a blocked L
         grid = grid.replace(blocked=blocked)
         for learner, init in (("q", "random"), ("q", "zero"), ("q-replay", "random")):
+            label = f"{learner} (init {init})"
+            if (learner, init) == ("q", "random"):
+                label += ", the paper's settings with Boltzmann"
             for exploration in ("boltzmann", "epsilon"):
                 options = {"learner": learner, "init": init, "exploration": exploration}
                 train(grid, max_env_steps=10_000, **options)  # compile outside the timing
-                r = train(grid, max_env_steps=steps, **options)
-                rate = r.env_steps / r.train_seconds / 1e6
+                runs = [train(grid, max_env_steps=steps, seed=s, **options) for s in range(repeats)]
+                rates = sorted(r.env_steps / r.train_seconds / 1e6 for r in runs)
+                secs = statistics.median(r.train_seconds for r in runs)
                 print(
-                    f"| random-{name}-20%, goal walled in | {learner} (init {init}) | "
-                    f"{exploration} | {r.env_steps:,} | {r.train_seconds:.3f} | {rate:.1f} M |"
+                    f"| random-{name}-20%, goal walled in | {label} | {exploration} | "
+                    f"{runs[0].episodes} | {secs:.3f} | {statistics.median(rates):.1f} M "
+                    f"({rates[0]:.1f}-{rates[-1]:.1f}) |"
                 )
 
 
@@ -146,7 +155,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--quick", action="store_true", help="only the paper maps and 32x32")
     parser.add_argument("--metric", choices=["octile", "steps", "both"], default="both")
+    parser.add_argument(
+        "--throughput", action="store_true", help="only the kernel throughput table"
+    )
     args = parser.parse_args(argv)
+    if args.throughput:
+        throughput_table(20_000_000)
+        return 0
     metrics = ["octile", "steps"] if args.metric == "both" else [args.metric]
     for metric in metrics:
         learner_table(metric, args.seeds, args.quick)

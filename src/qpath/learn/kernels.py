@@ -49,6 +49,14 @@ CERT_TOL = 1e-9
 H_SCALE = 1.0 - 1e-12
 #: A replay of the demonstrations stops when no value moved by more than this.
 REPLAY_TOL = 1e-15
+#: An episode's return stops accumulating once its discount falls below this: the discount would
+#: otherwise stick at the smallest subnormal float (0.9 times it rounds back to it), and every
+#: step of a long episode would pay for subnormal arithmetic (about 3x slower kernels).
+DISCOUNT_FLOOR = 1e-300
+#: Cached Boltzmann weights ``exp(z)`` are kept for ``|z| < WEIGHT_EXPONENT`` (below: 0; above:
+#: the row is rebuilt), and a row whose weights sum to at most ``WEIGHT_LOW`` is rebuilt.
+WEIGHT_EXPONENT = 600.0
+WEIGHT_LOW = 1e-250
 
 
 # --- geometry and the learned model -------------------------------------------------------------
@@ -452,22 +460,25 @@ def q_chunk(
                     x, u = _unit(x)
                     a = min(int(u * 8.0), 7)
             elif use_cache:
-                # eq. 4, stably: weights exp((Q - max Q) / T), cached per state (columns 0-7,
-                # the max in 8, the sum in 9) and kept up to date entry by entry on updates;
-                # a weight below exp(-37) < 2**-53 of the best one's is below the sampler's
-                # resolution and is taken as 0
-                if wstamp[s] != version:
+                # eq. 4, stably: the weights exp((Q(s, b) - ref) / T) are cached per state
+                # (columns 0-7; ref, the max of Q(s) when the row was built, in column 8), an
+                # update recomputes one weight (see below), the sum is taken fresh; a row is
+                # rebuilt on a new temperature or when its weights drift out of range
+                total = 0.0
+                if wstamp[s] == version:
+                    for b in range(8):
+                        total += weights[s, b]
+                if not total > WEIGHT_LOW:
                     total = 0.0
                     for b in range(8):
                         z = (q[s, b] - best) * inv
-                        w = math.exp(z) if z > -37.0 else 0.0
+                        w = math.exp(z) if z > -WEIGHT_EXPONENT else 0.0
                         weights[s, b] = w
                         total += w
                     weights[s, 8] = best
-                    weights[s, 9] = total
                     wstamp[s] = version
                 x, u = _unit(x)
-                u *= weights[s, 9]
+                u *= total
                 for b in range(8):
                     w = weights[s, b]
                     if w > 0.0:
@@ -532,16 +543,15 @@ def q_chunk(
             new_value = keep * old + alpha * target
             q[s, a] = new_value
             if use_cache and wstamp[s] == version and new_value != old:
-                top = weights[s, 8]
-                if new_value > top or old == top:
-                    wstamp[s] = -1  # the max may have moved: recompute on the next visit
+                z = (new_value - weights[s, 8]) * inv
+                if z < WEIGHT_EXPONENT:
+                    weights[s, a] = math.exp(z) if z > -WEIGHT_EXPONENT else 0.0
                 else:
-                    z = (new_value - top) * inv
-                    w = math.exp(z) if z > -37.0 else 0.0
-                    weights[s, 9] += w - weights[s, a]
-                    weights[s, a] = w
+                    wstamp[s] = -1  # far above the row's reference: rebuild on the next visit
             ret += discount * reward
             discount *= disc[a]
+            if discount < DISCOUNT_FLOOR:
+                discount = 0.0
             if replay:
                 slot = (length - 1) % traj_state.shape[0]
                 traj_state[slot] = s
@@ -566,8 +576,15 @@ def q_chunk(
                         if q[s2, b] > nxt:
                             nxt = q[s2, b]
                     target = reward + disc[ra] * nxt
-                q[rs, ra] = keep * q[rs, ra] + alpha * target
-                wstamp[rs] = -1
+                old = q[rs, ra]
+                new_value = keep * old + alpha * target
+                q[rs, ra] = new_value
+                if use_cache and wstamp[rs] == version and new_value != old:
+                    z = (new_value - weights[rs, 8]) * inv
+                    if z < WEIGHT_EXPONENT:
+                        weights[rs, ra] = math.exp(z) if z > -WEIGHT_EXPONENT else 0.0
+                    else:
+                        wstamp[rs] = -1
         if demo_passes > 0:  # the demonstrations stay in memory: replay them after each episode
             replay_transitions(
                 q, wstamp, demo_trans, demo_bounds, goal, disc, goal_reward, alpha, demo_passes, 1.0

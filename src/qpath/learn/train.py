@@ -513,7 +513,7 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     traj_len = min(settings["max_episode_steps"], REPLAY_CAPACITY) if replay else 1
     traj_state = np.zeros(traj_len, dtype=np.int64)
     traj_action = np.zeros(traj_len, dtype=np.int64)
-    weights = np.zeros((cells, 10))  # cached Boltzmann weights, their max and sum
+    weights = np.zeros((cells, 9))  # cached Boltzmann weights and their reference value
     wstamp = np.full(cells + 1, -1, dtype=np.int64)  # validity per state; last: the version
     wstamp[-1] = 0
     seen = np.zeros(cells, dtype=np.int64)
