@@ -110,10 +110,10 @@ def throughput_table(steps: int, repeats: int = 3) -> None:
         blocked[-1, -1] = False  # the goal, in the corner, behind a blocked L
         grid = grid.replace(blocked=blocked)
         for learner, init in (("q", "random"), ("q", "zero"), ("q-replay", "random")):
-            label = f"{learner} (init {init})"
-            if (learner, init) == ("q", "random"):
-                label += ", the paper's settings with Boltzmann"
             for exploration in ("boltzmann", "epsilon"):
+                label = f"{learner} (init {init})"
+                if (learner, init, exploration) == ("q", "random", "boltzmann"):
+                    label = "**q, the paper's settings** (init random)"
                 options = {"learner": learner, "init": init, "exploration": exploration}
                 train(grid, max_env_steps=10_000, **options)  # compile outside the timing
                 runs = [train(grid, max_env_steps=steps, seed=s, **options) for s in range(repeats)]
