@@ -12,6 +12,7 @@ from hypothesis.extra.numpy import arrays
 
 from qpath import Grid, NoPathError, astar_path, cost_to_goal, path_cost, shortest_path
 from qpath.bench import matches_scen
+from qpath.grid import HIT_OBSTACLE, HIT_WALL
 from qpath.mapio import load_scenarios
 
 from .conftest import LARGE_MAPS, SMALL_MAPS, movingai_file
@@ -155,3 +156,27 @@ def test_astar_agrees_with_dijkstra_on_large_maps(name):
         a = astar_path(grid, sc.start, sc.goal)
         d = shortest_path(grid, sc.start, sc.goal)
         assert a.cost == pytest.approx(d.cost, abs=1e-9)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    blocked=st.integers(1, 9).flatmap(
+        lambda h: st.integers(1, 9).flatmap(lambda w: arrays(bool, (h, w), elements=st.booleans()))
+    ),
+    corner_cutting=st.booleans(),
+)
+def test_grid_transitions_agree_with_single_moves(blocked, corner_cutting):
+    """The vectorised dynamics table equals Grid.move on every free cell and move; a move from
+    a blocked cell is a hit that stays put."""
+    grid = Grid(blocked)
+    table = grid.transitions(corner_cutting=corner_cutting)
+    assert table.next_node.shape == (grid.cells, 8) and table.outcome.shape == (grid.cells, 8)
+    for node in range(grid.cells):
+        cell = grid.cell(node)
+        for move in range(8):
+            got = (table.next_node[node, move], table.outcome[node, move])
+            if blocked[cell]:
+                assert got[0] == node and got[1] in (HIT_WALL, HIT_OBSTACLE)
+            else:
+                there, outcome = grid.move(cell, move, corner_cutting=corner_cutting)
+                assert got == (grid.node(there), outcome)

@@ -267,7 +267,7 @@ class Grid:
     def transitions(self, *, corner_cutting: bool = False) -> Transitions:
         """Every move from every cell at once (vectorised; cached per corner rule).
 
-        Moves from a blocked cell are reported as obstacle hits (the robot is never there).
+        A move from a blocked cell is reported as a hit (the robot is never there).
         """
         key = bool(corner_cutting)
         if key not in self._cache:
@@ -304,22 +304,28 @@ class Grid:
 
 def _transitions(blocked: np.ndarray, corner_cutting: bool) -> Transitions:
     height, width = blocked.shape
-    rows, cols = np.indices(blocked.shape)
-    rows, cols = rows.ravel(), cols.ravel()
-    nodes = np.arange(blocked.size)
     padded = np.ones((height + 2, width + 2), dtype=bool)  # True = blocked or outside
     padded[1:-1, 1:-1] = blocked
-    next_node = np.empty((blocked.size, 8), dtype=np.int64)
-    outcome = np.empty((blocked.size, 8), dtype=np.int8)
-    for m, (dr, dc) in enumerate(MOVE_DELTAS):
-        r2, c2 = rows + dr, cols + dc
-        outside = (r2 < 0) | (r2 >= height) | (c2 < 0) | (c2 >= width)
-        hit = padded[r2 + 1, c2 + 1] | blocked.ravel()
+    rows, cols = np.arange(height), np.arange(width)
+    nodes = np.arange(blocked.size, dtype=np.int64).reshape(height, width)
+    next_node = np.empty((height, width, 8), dtype=np.int64)
+    outcome = np.empty((height, width, 8), dtype=np.int8)
+
+    def shifted(dr: int, dc: int) -> np.ndarray:  # padded[r + dr, c + dc] for every cell (r, c)
+        return padded[1 + dr : 1 + dr + height, 1 + dc : 1 + dc + width]
+
+    for m, (dr, dc) in enumerate(MOVE_DELTAS.tolist()):
+        outside = ((rows + dr < 0) | (rows + dr >= height))[:, None] | (
+            (cols + dc < 0) | (cols + dc >= width)
+        )[None, :]
+        hit = shifted(dr, dc) | blocked
         if dr and dc and not corner_cutting:
-            hit |= padded[rows + 1, c2 + 1] | padded[r2 + 1, cols + 1]
+            hit = hit | shifted(0, dc) | shifted(dr, 0)
         code = np.where(outside, HIT_WALL, np.where(hit, HIT_OBSTACLE, MOVED))
-        outcome[:, m] = code
-        next_node[:, m] = np.where(code == MOVED, r2 * width + c2, nodes)
+        outcome[:, :, m] = code
+        next_node[:, :, m] = np.where(code == MOVED, nodes + (dr * width + dc), nodes)
+    next_node = next_node.reshape(blocked.size, 8)
+    outcome = outcome.reshape(blocked.size, 8)
     next_node.flags.writeable = False
     outcome.flags.writeable = False
     return Transitions(next_node, outcome)
