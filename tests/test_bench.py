@@ -245,6 +245,23 @@ def test_resume_skips_done_rows_and_redoes_a_cut_last_line(den201d, tmp_path, su
     assert again.resumed == len(full.rows) and len(read_rows(out)) == len(stored)
 
 
+@pytest.mark.parametrize("suffix", [".jsonl", ".csv"])
+def test_resume_with_another_time_limit_is_refused_and_keeps_the_file(
+    capsys, den201d, tmp_path, suffix
+):
+    out = tmp_path / f"rows{suffix}"
+    run_bench([den201d], solvers=["referee", "dyna"], sample=2, workers=1, out=out)
+    before = out.read_bytes()
+    limit = ("--sample", "2", "--time-limit", "7", "--out", str(out))
+    code, stdout, err = run(capsys, den201d, "--solver", "dyna", *limit)
+    assert code == 2 and stdout == ""
+    assert f"{out}: its row for den201d" in err and "--time-limit 7" in err, err
+    assert out.read_bytes() == before
+    # the referee has no time limit: its rows resume whatever the learners' limit
+    code, stdout, err = run(capsys, den201d, "--solver", "referee", *limit)
+    assert code == 0 and "2 from" in stdout, err
+
+
 def test_out_of_another_kind_is_refused(den201d, tmp_path):
     out = tmp_path / "other.csv"
     out.write_text("a,b,c\n1,2,3\n")
@@ -261,6 +278,28 @@ def test_bench_command_prints_a_summary_table(capsys, den201d):
     assert any(line.startswith("den201d") and "dyna" in line for line in lines)
     assert "6 rows" in out and "6 optimal" in out
     assert "\rbench" not in err  # no progress bar off a terminal
+
+
+def test_scenario_files_after_the_solver_names_are_scenario_files(capsys, den201d):
+    code, out, err = run(capsys, "--solver", "referee", "dyna", den201d, "--sample", "2")
+    assert code == 0, err
+    assert "4 rows" in out and "4 optimal" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--solver", "referee"], "the following arguments are required: SCEN"),
+        (["--solver", "{scen}"], "--solver needs a solver name before"),
+    ],
+    ids=["no-scen", "no-solver-name"],
+)
+def test_bench_without_a_scenario_file_or_a_solver_name_is_a_usage_error(
+    capsys, den201d, argv, message
+):
+    code, out, err = run(capsys, *[a.format(scen=den201d) for a in argv])
+    assert code == 2 and out == ""
+    assert message in err, err
 
 
 def test_bench_json_has_rows_and_summary(capsys, den201d):

@@ -935,7 +935,8 @@ def run_bench(
     if out_path is not None:
         _out_format(out_path)
     maps = make_tasks(scen_paths, solvers, sample=sample, seed=seed, time_limit=time_limit)
-    order = list(dict.fromkeys(t.key() for m in maps for t in m.tasks))
+    tasks = {t.key(): t for m in maps for t in m.tasks}
+    order = list(tasks)
     wanted = set(order)
     writer = _RowWriter(out_path) if out_path is not None else None
     rows: dict[tuple, dict] = {}
@@ -943,6 +944,7 @@ def run_bench(
         for row in writer.existing if writer else ():
             key = row_key(row)
             if key in wanted and key not in rows:
+                _check_resumable(row, tasks[key], out_path)
                 rows[key] = row
         resumed = len(rows)
         pending = wanted - set(rows)
@@ -974,6 +976,20 @@ def run_bench(
         "out": None if out_path is None else str(out_path),
     }
     return BenchResult(ordered, summarize(ordered), resumed, settings)
+
+
+def _check_resumable(row: dict, task: Task, out_path: Path | None) -> None:
+    """Refuse to resume from a row made with another time limit (it would mix two settings)."""
+    if row["time_limit"] != task.time_limit:
+
+        def limit(value: float | None) -> str:
+            return "no time limit" if value is None else f"--time-limit {value:g}"
+
+        raise InputError(
+            f"{out_path}: its row for {row['map']} #{row['index']} {row['solver']} was made with "
+            f"{limit(row['time_limit'])}, this run has {limit(task.time_limit)}: use the same "
+            "time limit to resume, or another --out"
+        )
 
 
 # --- the summary ---------------------------------------------------------------------------------

@@ -55,10 +55,10 @@ def add_bench_parser(subparsers) -> argparse.ArgumentParser:
         epilog=BENCH_EPILOG,
         formatter_class=_formatter,
     )
-    p.add_argument("scen", nargs="+", metavar="SCEN", help="Moving AI .scen file(s)")
+    p.add_argument("scen", nargs="*", metavar="SCEN", help="Moving AI .scen file(s)")
     p.add_argument(
         "--solver",
-        action="extend",
+        action=_SolverNames,
         nargs="+",
         metavar="NAME",
         help=f"solver(s) to run ({_learner_names()})",
@@ -84,21 +84,38 @@ def add_bench_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument(
         "--out",
         metavar="FILE",
-        help="append rows to FILE (.csv or .jsonl) as they finish; rerun to resume",
+        help="append rows to FILE (.csv or .jsonl) as they finish; rerun (same --time-limit) "
+        "to resume",
     )
     p.add_argument("--json", action="store_true", help="print rows and summary as one JSON object")
-    p.set_defaults(run=run_bench_command)
+    p.set_defaults(run=run_bench_command, scen_after_solver=[], bench_parser=p)
     return p
+
+
+class _SolverNames(argparse.Action):
+    """``--solver NAME ...``, keeping .scen files that follow the names (``--solver referee dyna
+    maps/den201d.map.scen``) as scenario files instead of reading them as solver names."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        files = [v for v in values if v.lower().endswith(".scen")]
+        names = [v for v in values if not v.lower().endswith(".scen")]
+        if not names:
+            parser.error(f"{option_string} needs a solver name before {files[0]}")
+        namespace.solver = [*(namespace.solver or []), *names]
+        namespace.scen_after_solver = [*namespace.scen_after_solver, *files]
 
 
 def run_bench_command(args: argparse.Namespace) -> int:
     """The handler of ``qpath bench``."""
     from .bench import run_bench
 
+    scen = [*args.scen, *args.scen_after_solver]
+    if not scen:
+        args.bench_parser.error("the following arguments are required: SCEN")
     bar = _ProgressBar(sys.stderr) if _is_tty(sys.stderr) else None
     try:
         result = run_bench(
-            args.scen,
+            scen,
             solvers=args.solver,
             sample=args.sample,
             seed=args.seed,

@@ -530,8 +530,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
     except _UsageError as exc:
-        print(f"{exc}\nrun '{PROG} --help' for usage", file=sys.stderr)
-        return 2
+        return _usage_error(exc)
     except SystemExit as exc:  # --help / --version
         return int(exc.code or 0)
     run: Callable[[argparse.Namespace], int] | None = getattr(args, "run", None)
@@ -540,6 +539,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return run(args)
+    except _UsageError as exc:  # a check of the arguments that argparse cannot make
+        return _usage_error(exc)
     except InputError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
@@ -554,6 +555,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+
+
+def _usage_error(exc: _UsageError) -> int:
+    print(f"{exc}\nrun '{PROG} --help' for usage", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover
