@@ -346,3 +346,43 @@ def test_corner_cutting_changes_the_optimum_and_the_learner_follows():
             assert result.converged
             assert math.isclose(result.cost, optimal, abs_tol=1e-9), (learner, cc)
             assert _is_legal(grid, result.path, corner_cutting=cc)
+
+
+_FIRST_RUN = """
+import json
+import sys
+from qpath import Grid
+from qpath.learn import dstar, kernels, train
+
+module = sys.modules["qpath.learn.train"]  # (qpath.learn.train is also the function)
+
+seen = []
+real_loop = module._loop
+
+def loop(settings, run_chunk, progress):
+    if settings["max_episodes"] == 50:  # the user's call, not the warm-up
+        seen.append([len(kernels.q_chunk.signatures), len(dstar.dyna_chunk.signatures)])
+    return real_loop(settings, run_chunk, progress)
+
+module._loop = loop
+grid = Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
+before = [len(kernels.q_chunk.signatures), len(dstar.dyna_chunk.signatures)]
+for learner in ("q", "dyna"):
+    train(grid, learner=learner, init="random" if learner == "q" else None, max_episodes=50)
+print(json.dumps({"before": before, "seen": seen}))
+"""
+
+
+def test_kernels_are_ready_before_the_first_training_of_a_process_is_timed():
+    """train_seconds leaves out numba's compilation (or cache load): the first call in a process
+    runs the kernels on a tiny map, untimed, before the user's training starts its clock."""
+    import json
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-c", _FIRST_RUN], capture_output=True, text=True, check=True
+    )
+    data = json.loads(proc.stdout)
+    assert data["before"] == [0, 0]
+    assert data["seen"] == [[1, 0], [1, 1]]

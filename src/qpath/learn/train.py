@@ -214,9 +214,29 @@ def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> T
     demo.resolve_demo_settings(spec.kind, settings, demos, shaping)
     if world.start == world.goal:
         return _trivial_result(spec, world, settings)
+    _make_ready(spec.kind, bool(demos))
     if spec.kind == "q":
         return _run_q(spec, world, settings, progress, demos)
     return demo.mark_unseeded(_run_dyna(spec, world, settings, progress), demos)
+
+
+#: (learner kind, with demonstrations) pairs whose kernels have run in this process.
+_READY: set[tuple[str, bool]] = set()
+
+
+def _make_ready(kind: str, with_demos: bool) -> None:
+    """The first time in a process, run the learner's kernels once on a 1x3 map, untimed: numba
+    compiles them then (or loads its on-disk cache), so ``train_seconds`` counts training only."""
+    if (kind, with_demos) in _READY:
+        return
+    _READY.add((kind, with_demos))
+    grid = Grid.empty(1, 3, start=(0, 0), goal=(0, 2))
+    learner = "q" if kind == "q" else "dyna"
+    options = {"init": "random"} if kind == "q" else {}  # random: its init kernel too
+    if with_demos:  # a detour, so that the learner still has to run after seeding
+        grid = Grid.empty(2, 3, start=(0, 0), goal=(0, 2))
+        options["demos"] = [[(0, 0), (1, 0), (1, 1), (1, 2), (0, 2)]]
+    train(grid, learner=learner, max_episodes=3, **options)
 
 
 # --- settings ------------------------------------------------------------------------------------
