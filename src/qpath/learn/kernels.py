@@ -328,6 +328,16 @@ def _max_q(q, s):
 
 
 @nb.njit(cache=True)
+def _boltzmann_weight(value, ref, inv):
+    """The cached Boltzmann weight ``exp((value - ref) / T)`` (``inv = 1 / T``): 0 below
+    ``exp(-WEIGHT_EXPONENT)``, ``-1`` above ``exp(WEIGHT_EXPONENT)`` (rebuild the row)."""
+    z = (value - ref) * inv
+    if z >= WEIGHT_EXPONENT:
+        return -1.0
+    return math.exp(z) if z > -WEIGHT_EXPONENT else 0.0
+
+
+@nb.njit(cache=True)
 def _unit(x):
     """Advance the scalar generator state ``x``: ``(new_state, uniform float in [0, 1))``."""
     x, bits = splitmix(x)
@@ -471,8 +481,7 @@ def q_chunk(
                 if not total > WEIGHT_LOW:
                     total = 0.0
                     for b in range(8):
-                        z = (q[s, b] - best) * inv
-                        w = math.exp(z) if z > -WEIGHT_EXPONENT else 0.0
+                        w = _boltzmann_weight(q[s, b], best, inv)
                         weights[s, b] = w
                         total += w
                     weights[s, 8] = best
@@ -543,9 +552,9 @@ def q_chunk(
             new_value = keep * old + alpha * target
             q[s, a] = new_value
             if use_cache and wstamp[s] == version and new_value != old:
-                z = (new_value - weights[s, 8]) * inv
-                if z < WEIGHT_EXPONENT:
-                    weights[s, a] = math.exp(z) if z > -WEIGHT_EXPONENT else 0.0
+                w = _boltzmann_weight(new_value, weights[s, 8], inv)
+                if w >= 0.0:
+                    weights[s, a] = w
                 else:
                     wstamp[s] = -1  # far above the row's reference: rebuild on the next visit
             ret += discount * reward
@@ -580,9 +589,9 @@ def q_chunk(
                 new_value = keep * old + alpha * target
                 q[rs, ra] = new_value
                 if use_cache and wstamp[rs] == version and new_value != old:
-                    z = (new_value - weights[rs, 8]) * inv
-                    if z < WEIGHT_EXPONENT:
-                        weights[rs, ra] = math.exp(z) if z > -WEIGHT_EXPONENT else 0.0
+                    w = _boltzmann_weight(new_value, weights[rs, 8], inv)
+                    if w >= 0.0:
+                        weights[rs, ra] = w
                     else:
                         wstamp[rs] = -1
         if demo_passes > 0:  # the demonstrations stay in memory: replay them after each episode
