@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import io
 import json
 import socket
+import sqlite3
 import time
 import warnings
 import zipfile
@@ -21,6 +23,8 @@ with warnings.catch_warnings():  # starlette's note on its httpx transport is no
     warnings.simplefilter("ignore")
     from fastapi.testclient import TestClient
 
+from qpath.errors import InputError
+from qpath.learn import read_demo
 from qpath.mapio import format_ascii, generate, read_map
 from qpath.plan import shortest_path
 from qpath.web.app import create_app
@@ -30,6 +34,8 @@ from .conftest import serve_in_thread
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_10 = ROOT / "examples" / "paper-10x10.txt"
+PAPER_10_DEMO = ROOT / "examples" / "paper-10x10-demo.txt"
+STORE_V1 = Path(__file__).with_name("data") / "web-store-v1.sql"
 FINAL = {"done", "failed", "cancelled"}
 #: A training that never converges (a pure random walk in a maze): stopped only by its limit.
 ENDLESS = {"learner": "q", "exploration": "epsilon", "epsilon": [1.0, 1.0, 1.0], "init": "zero"}
@@ -111,6 +117,8 @@ def test_start_and_goal_given_as_cells_or_node_numbers(client):
 
 # --- validation -----------------------------------------------------------------------------------
 GOOD = {"map": ["S...", ".#..", "...G"]}
+#: An optimal demonstration on GOOD, [row, col] cells.
+GOOD_DEMO = [[0, 0], [0, 1], [0, 2], [1, 3], [2, 3]]
 
 BAD_BODIES = {
     "ragged-grid": ({"map": ["S...", ".#.", "...G"]}, ["body", "map", 1], "ragged"),
@@ -164,6 +172,44 @@ BAD_BODIES = {
     ),
     "time-limit-over-server-limit": ({**GOOD, "time_limit": 31}, ["body", "time_limit"], "30"),
     "max-episodes-zero": ({**GOOD, "max_episodes": 0}, ["body", "max_episodes"], "greater"),
+    # demonstrations on GOOD: start (0,0), goal (2,3), (1,1) blocked
+    "demo-not-at-start": (
+        {**GOOD, "demos": [[[0, 1], [0, 2], [1, 3], [2, 3]]]},
+        ["body", "demos", 0],
+        "the demonstration starts at (0,1), not at the start (0,0)",
+    ),
+    "demo-step-not-neighbours": (
+        {**GOOD, "demos": [[[0, 0], [0, 1], [0, 3], [1, 3], [2, 3]]]},
+        ["body", "demos", 0],
+        "step 2 (0,1) -> (0,3) is not a legal move: the cells are not neighbours",
+    ),
+    "demo-into-obstacle": (
+        {**GOOD, "demos": [[0, 5, 10, 11]]},
+        ["body", "demos", 0],
+        "step 1 (0,0) -> (1,1) is not a legal move: (1,1) is blocked",
+    ),
+    "demo-cuts-corner": (
+        {**GOOD, "demos": [["0,0", "0,1", "1,2", "2,3"]]},
+        ["body", "demos", 0],
+        "step 2 (0,1) -> (1,2) is not a legal move: it cuts the corner of blocked (1,1)",
+    ),
+    "second-demo-short-of-goal": (
+        {**GOOD, "demos": [[0, 1, 2, 7, 11], [0, 1, 2]]},
+        ["body", "demos", 1],
+        "the demonstration ends at (0,2), not at the goal (2,3)",
+    ),
+    "demo-empty": ({**GOOD, "demos": [[]]}, ["body", "demos", 0], "has no cells"),
+    "demo-cell-outside": ({**GOOD, "demos": [[0, 99]]}, ["body", "demos", 0], "outside"),
+    "demo-cell-three-numbers": (
+        {**GOOD, "demos": [[[0, 0, 1]]]},
+        ["body", "demos", 0],
+        "not a cell",
+    ),
+    "demo-cell-bool": ({**GOOD, "demos": [[0, True]]}, ["body", "demos", 0, 1], "valid integer"),
+    "demo-cell-object": ({**GOOD, "demos": [[{"row": 0}]]}, ["body", "demos", 0, 0], "valid list"),
+    "demo-not-a-list": ({**GOOD, "demos": [0, 1, 2]}, ["body", "demos", 0], "valid list"),
+    "demos-a-string": ({**GOOD, "demos": "0 1 2 7 11"}, ["body", "demos"], "valid list"),
+    "too-many-demos": ({**GOOD, "demos": [[0, 1, 2, 7, 11]] * 17}, ["body", "demos"], "at most 16"),
 }
 
 
@@ -421,6 +467,72 @@ def test_runs_survive_a_restart_and_interrupted_runs_run_again(tmp_path):
         assert client.get(f"/api/runs/{done_id}/q_table.npz").status_code == 200
         resumed = wait_final(client, long_id)
         assert resumed["status"] == "done" and resumed["result"]["episodes"] >= 1
+
+
+# --- demonstrations -------------------------------------------------------------------------------
+def test_demonstration_is_stored_returned_and_reported_by_the_optimal_run(client):
+    grid = read_map(PAPER_10)
+    demo = read_demo(PAPER_10_DEMO, grid)
+    body = {"map": format_ascii(grid).splitlines(), "learner": "q", "init": "random", "seed": 3}
+    created = client.post("/api/runs", json={**body, "demos": [list(demo.nodes)]})
+    assert created.status_code == 202, created.text
+    run_id = created.json()["id"]
+    assert client.get(f"/api/runs/{run_id}").json()["demos"] == [[list(c) for c in demo.cells]]
+    run = wait_final(client, run_id)
+    assert run["status"] == "done", run["error"]
+    assert "demos" not in run["settings"]
+    result = run["result"]
+    assert result["optimal"] is True
+    assert result["cost"] == pytest.approx(shortest_path(grid).cost)
+    assert result["cost"] < demo.cost("octile")  # the detour shown was not copied
+    assert result["demos"] == [{**demo.summary(), "source": "demos[0]"}]
+    assert result["settings"]["demos"] == 1 and result["settings"]["demo_shaping"] == 0.5
+
+
+def test_demonstration_cells_may_be_pairs_node_numbers_or_text(client):
+    cells = [[0, 0], 1, "0,2", [1, 3], "2,3"]
+    run = wait_final(client, client.post("/api/runs", json={**GOOD, "demos": [cells]}).json()["id"])
+    assert run["status"] == "done", run["error"]
+    assert run["demos"] == [GOOD_DEMO]
+    assert run["result"]["demos"][0]["nodes"] == [0, 1, 2, 7, 11]
+    assert run["result"]["optimal"] is True
+
+
+def test_demonstration_follows_the_corner_rule_of_the_run(client):
+    cells = [[0, 0], [0, 1], [1, 2], [2, 3]]  # past the corner of (1,1)
+    assert client.post("/api/runs", json={**GOOD, "demos": [cells]}).status_code == 422
+    body = {**GOOD, "corner_cutting": True, "demos": [cells]}
+    run = wait_final(client, client.post("/api/runs", json=body).json()["id"])
+    assert run["status"] == "done", run["error"]
+    assert run["result"]["demos"][0]["steps"] == 3
+
+
+def test_database_of_schema_version_1_opens_migrated_with_its_runs(tmp_path):
+    db = tmp_path / "v1.db"
+    with contextlib.closing(sqlite3.connect(db)) as old:
+        old.executescript(STORE_V1.read_text())
+    app = create_app(db, max_concurrent=1, run_time_limit=20)
+    with TestClient(app) as client:
+        old_run = client.get("/api/runs/1").json()
+        assert old_run["status"] == "done" and old_run["name"] == "old run"
+        assert old_run["demos"] == [] and old_run["result"]["demos"] == []
+        assert old_run["result"]["optimal"] is True
+        assert client.get("/api/runs/1/q_table.npz").status_code == 200
+        assert client.get("/api/maps/1").json()["name"] == "wall"
+        new_id = client.post("/api/runs", json={**GOOD, "demos": [GOOD_DEMO]}).json()["id"]
+        assert wait_final(client, new_id)["demos"] == [GOOD_DEMO]
+    assert Store(db).get_run(new_id)["demos"] == [GOOD_DEMO]  # opening it again is a no-op
+    with contextlib.closing(sqlite3.connect(db)) as migrated:
+        assert migrated.execute("SELECT value FROM meta").fetchall() == [("2",)]
+
+
+def test_database_of_a_newer_schema_is_refused(tmp_path):
+    db = tmp_path / "new.db"
+    Store(db).close()
+    with contextlib.closing(sqlite3.connect(db)) as newer, newer:
+        newer.execute("UPDATE meta SET value = '3' WHERE key = 'schema_version'")
+    with pytest.raises(InputError, match="has schema version 3, this qpath reads versions up to 2"):
+        Store(db)
 
 
 # --- fuzzing the OpenAPI schema -------------------------------------------------------------------

@@ -102,6 +102,14 @@ class MapCanvas:
     def click(self, row: int, col: int) -> None:
         self.page.mouse.click(*self.at(row, col))
 
+    def stroke(self, *cells: tuple[int, int]) -> None:
+        """Press on the first cell, drag through the others in straight lines, release."""
+        self.page.mouse.move(*self.at(*cells[0]))
+        self.page.mouse.down()
+        for cell in cells[1:]:
+            self.page.mouse.move(*self.at(*cell), steps=12)
+        self.page.mouse.up()
+
 
 def curve_pixels(page, selector: str) -> int:
     """How many pixels of the chart have the curve's blue."""
@@ -117,6 +125,31 @@ def curve_pixels(page, selector: str) -> int:
             return n;
         }""",
         selector,
+    )
+
+
+def train_until_done(page, drawn: str = "() => state.overlay.learned !== null") -> int:
+    """Press Train, wait until the run is done and ``drawn`` holds; return the run's id."""
+    page.click("#train")
+    page.wait_for_selector("#run-status.done", timeout=60_000)
+    page.wait_for_function(drawn)
+    return page.evaluate("() => state.runId")
+
+
+def colour_pixels(page, rgb: tuple[int, int, int]) -> int:
+    """How many pixels of the map canvas have (nearly) the colour ``rgb``."""
+    return page.evaluate(
+        """([r, g, b]) => {
+            const c = document.getElementById("map");
+            const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+            let n = 0;
+            for (let i = 0; i < d.length; i += 4) {
+                if (Math.abs(d[i] - r) < 25 && Math.abs(d[i + 1] - g) < 25
+                    && Math.abs(d[i + 2] - b) < 25) n++;
+            }
+            return n;
+        }""",
+        list(rgb),
     )
 
 
@@ -139,10 +172,7 @@ def test_draw_train_see_path_and_curve_then_reload_and_reopen(page, server_url):
 
     page.select_option("#learner", "q")
     page.fill("#seed", "2")
-    page.click("#train")
-    page.wait_for_selector("#run-status.done", timeout=60_000)
-    page.wait_for_function("() => charts.curve !== null && state.overlay.learned !== null")
-    run_id = page.evaluate("() => state.runId")
+    run_id = train_until_done(page, "() => charts.curve !== null && state.overlay.learned !== null")
 
     verdict = page.locator("#verdict")
     assert "optimal" in verdict.inner_text()
@@ -230,7 +260,80 @@ def test_a_512_by_512_map_is_drawn_on_one_canvas(page):
     MapCanvas(page, 512, 512).drag((10, 10), (200, 300))
     assert time.monotonic() - began < 5
     assert page.evaluate("() => state.blocked.length") == 512 * 512
-    page.click("#train")
-    page.wait_for_selector("#run-status.done", timeout=60_000)
-    page.wait_for_function("() => state.overlay.learned !== null")
+    train_until_done(page)
     shot(page, "web-6-512")
+
+
+DEMO_PURPLE = (94, 60, 153)  # COLORS.demo in app.js
+
+
+def test_draw_a_demonstration_train_with_it_and_see_it_again_after_a_reload(page):
+    page.fill("#rows", "8")
+    page.fill("#cols", "10")
+    page.click("#resize")
+    canvas = MapCanvas(page, 8, 10)
+    canvas.drag((1, 4), (6, 4))  # a wall across the straight line, start (7,0), goal (0,9)
+    page.click('label.tool:has(input[value="demo"])')
+    assert "drag through neighbouring cells" in page.locator("#tool-hint").inner_text()
+    message = page.locator("#demo-message")
+
+    canvas.click(3, 3)  # not the start
+    assert "begins at the start (7,0)" in message.inner_text()
+    canvas.click(7, 0)
+    canvas.click(5, 2)  # two cells away
+    assert "(7,0) → (5,2) is not a legal move: the cells are not neighbours" in message.inner_text()
+    canvas.stroke((7, 0), (7, 3), (6, 3), (5, 3))
+    canvas.click(5, 4)  # the wall
+    assert "(5,3) → (5,4) is not a legal move: (5,4) is blocked" in message.inner_text()
+    assert page.evaluate("() => state.demo.length") == 6
+    page.click("#clear-demo")
+    assert page.evaluate("() => state.demo") == []
+    assert page.locator("#clear-demo").is_disabled()
+
+    # a detour round the top of the wall: 7 moves up, 9 across
+    detour = ((7, 0), (0, 0), (0, 9))
+    canvas.stroke(*detour)
+    expected = [[r, 0] for r in range(7, -1, -1)] + [[0, c] for c in range(1, 10)]
+    assert page.evaluate("() => state.demo") == expected
+    assert message.is_hidden()
+    assert "16 moves, start to goal" in page.locator("#demo-status").inner_text()
+
+    # editing the map under the demonstration clears it, with a message
+    page.click('label.tool:has(input[value="obstacle"])')
+    canvas.click(0, 5)
+    assert page.evaluate("() => state.demo") == []
+    assert "cleared: (0,5) on it is now an obstacle" in message.inner_text()
+    canvas.click(0, 5)  # a stroke that starts on an obstacle erases it
+    page.click('label.tool:has(input[value="demo"])')
+    canvas.stroke(*detour)
+    page.click('label.tool:has(input[value="goal"])')
+    canvas.click(1, 9)
+    assert page.evaluate("() => state.demo") == []
+    assert "Moving the goal cleared the demonstration" in message.inner_text()
+    canvas.click(0, 9)
+    page.click('label.tool:has(input[value="demo"])')
+    canvas.stroke(*detour)
+    assert page.evaluate("() => state.demo") == expected
+
+    page.select_option("#learner", "q")
+    page.select_option("#init", "random")
+    page.fill("#seed", "1")
+    run_id = train_until_done(page)
+    assert "optimal" in page.locator("#verdict").inner_text()
+    assert page.locator("#stat-cost").inner_text() == page.locator("#stat-optimal").inner_text()
+    shown = page.locator("#run-demos").inner_text()
+    assert "Demonstration: 16 moves, cost 16" in shown and "% above the optimum" in shown
+    learned = page.evaluate("() => state.overlay.learned")
+    assert learned != expected and learned[0] == [7, 0] and learned[-1] == [0, 9]
+    assert colour_pixels(page, DEMO_PURPLE) > 300, "the demonstration is drawn in purple"
+    shot(page, "web-7-demonstration")
+
+    page.reload()  # the hash reopens the run, with the demonstration it was shown
+    page.wait_for_function("() => state.info !== null")
+    page.wait_for_selector("#run-status.done")
+    page.wait_for_function("() => state.overlay.learned !== null && state.demo.length > 0")
+    assert page.evaluate("() => state.runId") == run_id
+    assert page.evaluate("() => state.demo") == expected
+    assert "16 moves" in page.locator("#run-demos").inner_text()
+    assert colour_pixels(page, DEMO_PURPLE) > 300
+    shot(page, "web-8-demonstration-reopened")

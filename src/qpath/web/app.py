@@ -271,6 +271,7 @@ def create_app(
             "width", "start", "goal", "settings", "progress", "result", "error",
         )}  # fmt: skip
         out["map"] = record["rows"]
+        out["demos"] = record["demos"] or []
         out["progress"] = out["progress"] or {}
         out["live_path"] = None
         out["downloads"] = _downloads(record, store.run_blob_names(record["id"]))
@@ -470,7 +471,8 @@ def create_app(
         except NoPathError as exc:
             raise s.FieldError(("body", "goal"), f"the goal cannot be reached: {exc}") from None
         _check_learner_settings(body)
-        settings = body.model_dump(exclude={"map", "start", "goal", "name", "map_id"})
+        demos = s.demos_on_grid(body.demos, grid, corner_cutting=body.corner_cutting)
+        settings = body.model_dump(exclude={"map", "start", "goal", "name", "map_id", "demos"})
         name = body.name or f"{grid.height}x{grid.width} {body.learner}"
         record = store.add_run(
             name=name,
@@ -479,6 +481,7 @@ def create_app(
             start=s.cell_json(grid.start),  # type: ignore[arg-type]
             goal=s.cell_json(grid.goal),  # type: ignore[arg-type]
             settings=settings,
+            demos=[demo.cells for demo in demos],
             max_active=concurrency + queued,
         )
         if record is None:

@@ -368,6 +368,7 @@ class _Slot:
             "start": record["start"],
             "goal": record["goal"],
             "settings": record["settings"],
+            "demos": record["demos"] or [],
             "time_limit": limit,
         }
         runner.live.update(run_id, status="running")

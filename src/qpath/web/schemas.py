@@ -2,8 +2,9 @@
 
 Every request body is checked strictly: unknown fields, wrong types and values out of range get
 a 422 that names the field. What a model cannot check alone (a ragged map, a start on an
-obstacle, a map over the server's size limit) is checked by :func:`map_to_grid`, which raises
-:class:`FieldError` with the field's location, answered the same way.
+obstacle, a map over the server's size limit, a demonstration's illegal step) is checked by
+:func:`map_to_grid` and :func:`demos_on_grid`, which raise :class:`FieldError` with the field's
+location, answered the same way.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, Stri
 
 from ..errors import InputError
 from ..grid import Grid, parse_cell
-from ..learn import DEFAULT_LEARNER, EXPLORATIONS, INITS, LEARNERS
+from ..learn import DEFAULT_LEARNER, EXPLORATIONS, INITS, LEARNERS, Demonstration, demo_from_cells
 
 __all__ = [
     "HARD_MAX_SIDE",
@@ -32,6 +33,7 @@ __all__ = [
     "RunOut",
     "ServerInfo",
     "cell_json",
+    "demos_on_grid",
     "map_to_grid",
     "rows_of",
 ]
@@ -40,6 +42,9 @@ __all__ = [
 HARD_MAX_SIDE = 4096
 #: Longest text accepted by the map upload endpoint (a 4096 x 4096 map with line ends fits).
 MAX_UPLOAD_CHARS = 17_000_000
+#: Most demonstrations one run takes, and most cells in one demonstration.
+MAX_DEMOS = 16
+MAX_DEMO_CELLS = 1_000_000
 
 #: A map row. The pattern is documented (and guides schema fuzzers) but checked by
 #: :func:`map_to_grid`, whose message names the row, the column and the character.
@@ -52,6 +57,14 @@ CellIn = Annotated[
     Field(
         description="a cell: [row, col], a node number (row * width + col), or 'row,col'",
         examples=[[6, 2], 50, "6,2"],
+    ),
+]
+Demo = Annotated[
+    list[CellIn],
+    Field(
+        max_length=MAX_DEMO_CELLS,
+        description="the cells from the start to the goal, each a legal move from the one before",
+        examples=[[[3, 0], [2, 1], [1, 2]]],
     ),
 ]
 Learner = Literal[tuple(LEARNERS)]  # type: ignore[valid-type]
@@ -230,6 +243,12 @@ class RunIn(MapIn):
         None, description="seconds; at most the server's per-run limit (the default)"
     )
     max_episode_steps: Annotated[StrictInt, Field(ge=1, le=100_000_000)] | None = None
+    demos: Annotated[list[Demo], Field(max_length=MAX_DEMOS)] | None = Field(
+        None,
+        description="demonstrations shown to the learner (qpath.learn.demo): paths from the "
+        "start to the goal, each step a legal move under the corner rule; the Q learners are "
+        "seeded with their moves, 'dyna' checks them but gains nothing from them",
+    )
 
 
 class RunCreated(BaseModel):
@@ -242,6 +261,16 @@ class Progress(BaseModel):
     episodes: int = 0
     env_steps: int = 0
     seconds: float = 0.0
+
+
+class DemoSummary(BaseModel):
+    """A demonstration as the CLI's ``qpath solve --json`` reports it."""
+
+    source: str | None = Field(description="which one: demos[0], demos[1], ...")
+    nodes: list[int]
+    steps: int = Field(description="moves")
+    cost_octile: float
+    cost_steps: float
 
 
 class RunResult(BaseModel):
@@ -263,6 +292,9 @@ class RunResult(BaseModel):
     converged: bool
     learner: str
     settings: dict[str, Any] = Field(description="every setting the learner used")
+    demos: list[DemoSummary] = Field(
+        default_factory=list, description="the demonstrations the learner was shown"
+    )
 
 
 class Download(BaseModel):
@@ -285,6 +317,9 @@ class RunOut(BaseModel):
     start: list[int]
     goal: list[int]
     settings: dict[str, Any] = Field(description="the settings as requested")
+    demos: list[list[list[int]]] = Field(
+        default_factory=list, description="the demonstrations, as [row, col] cells"
+    )
     progress: Progress
     live_path: list[list[int]] | None = Field(
         None, description="while running: the current greedy path, if known"
@@ -416,6 +451,23 @@ def map_to_grid(body: MapIn, *, max_side: int, need_endpoints: bool, field: str 
             raise FieldError(("body", name), f"{name} {list(cell)} is on a blocked cell")
         endpoints[name] = cell
     return Grid(blocked, start=endpoints["start"], goal=endpoints["goal"])
+
+
+def demos_on_grid(
+    demos: list[list[Any]] | None, grid: Grid, *, corner_cutting: bool
+) -> list[Demonstration]:
+    """Check posted demonstrations on ``grid`` (:func:`qpath.learn.demo_from_cells`); raise
+    :class:`FieldError` at ``demos[i]`` naming the failing step."""
+    out = []
+    for index, cells in enumerate(demos or ()):
+        try:
+            demo = demo_from_cells(
+                cells, grid, corner_cutting=corner_cutting, source=f"demos[{index}]"
+            )
+        except InputError as exc:
+            raise FieldError(("body", "demos", index), getattr(exc, "reason", str(exc))) from None
+        out.append(demo)
+    return out
 
 
 def _cell(value: Any, shape: tuple[int, int], name: str) -> tuple[int, int]:

@@ -9,12 +9,16 @@ Tables::
 
     maps(id, name, height, width, rows, start, goal, created, updated)
     runs(id, name, map_id, status, height, width, rows, start, goal, settings,
-         created, started, finished, progress, result, error, attempts)
+         created, started, finished, progress, result, error, attempts, demos)
     run_data(run_id, curves, q_table, policy)   -- the big parts of a run
     robot_tables(variant, seed, data, created)  -- robot tables learned for the downloads
 
 ``rows`` is a JSON list of strings (``.`` free, ``#`` blocked), ``start`` and ``goal`` JSON
-``[row, col]`` or null, ``settings``/``progress``/``result`` JSON objects.
+``[row, col]`` or null, ``settings``/``progress``/``result`` JSON objects, ``demos`` a JSON list
+of demonstrations (each a list of ``[row, col]``) or null.
+
+The schema has a version (``meta.schema_version``); opening a database of an older version
+migrates it in place (:data:`_MIGRATIONS`, in one transaction), a newer one is refused.
 """
 
 from __future__ import annotations
@@ -47,7 +51,12 @@ STATUSES = ("queued", "running", "done", "failed", "cancelled")
 ACTIVE_STATUSES = ("queued", "running")
 FINISHED_STATUSES = ("done", "failed", "cancelled")
 
-_SCHEMA_VERSION = 1
+_SCHEMA_VERSION = 2
+
+#: The statements that take a database from version ``v`` to ``v + 1``.
+_MIGRATIONS: dict[int, tuple[str, ...]] = {
+    1: ("ALTER TABLE runs ADD COLUMN demos TEXT",),  # 2: demonstrations shown to the learner
+}
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (
@@ -82,7 +91,8 @@ CREATE TABLE IF NOT EXISTS runs (
     progress TEXT,
     result TEXT,
     error TEXT,
-    attempts INTEGER NOT NULL DEFAULT 0
+    attempts INTEGER NOT NULL DEFAULT 0,
+    demos TEXT
 );
 CREATE INDEX IF NOT EXISTS runs_status ON runs(status);
 CREATE TABLE IF NOT EXISTS robot_tables (
@@ -103,13 +113,13 @@ CREATE TABLE IF NOT EXISTS run_data (
 _MAP_COLUMNS = "id, name, height, width, rows, start, goal, created, updated"
 _RUN_COLUMNS = (
     "id, name, map_id, status, height, width, rows, start, goal, settings, created, started, "
-    "finished, progress, result, error, attempts"
+    "finished, progress, result, error, attempts, demos"
 )
 _RUN_SUMMARY_COLUMNS = (
     "id, name, map_id, status, height, width, settings, created, started, finished, progress, "
     "result, error"
 )
-_JSON_FIELDS = ("rows", "start", "goal", "settings", "progress", "result")
+_JSON_FIELDS = ("rows", "start", "goal", "settings", "progress", "result", "demos")
 
 
 def default_db_path() -> Path:
@@ -175,13 +185,13 @@ class Store:
                     "INSERT OR IGNORE INTO meta(key, value) VALUES ('schema_version', ?)",
                     (str(_SCHEMA_VERSION),),
                 )
+                version = _migrate(db)
         except sqlite3.Error as exc:
             raise InputError(f"cannot open the database {str(self.path)!r}: {exc}") from None
-        version = self._scalar("SELECT value FROM meta WHERE key = 'schema_version'")
         if version != str(_SCHEMA_VERSION):
             raise InputError(
                 f"the database {str(self.path)!r} has schema version {version}, "
-                f"this qpath reads version {_SCHEMA_VERSION}"
+                f"this qpath reads versions up to {_SCHEMA_VERSION}"
             )
 
     @classmethod
@@ -290,9 +300,13 @@ class Store:
         start: list[int],
         goal: list[int],
         settings: Mapping[str, Any],
+        demos: Sequence[Sequence[Sequence[int]]] = (),
         max_active: int | None = None,
     ) -> dict[str, Any] | None:
-        """Insert a queued run; with ``max_active``, only if fewer runs are active (else None)."""
+        """Insert a queued run; with ``max_active``, only if fewer runs are active (else None).
+
+        ``demos``: the demonstrations to train with, each a list of ``[row, col]`` cells.
+        """
         with self._transaction() as db:
             if max_active is not None:
                 active = db.execute(
@@ -302,10 +316,12 @@ class Store:
                     return None
             cursor = db.execute(
                 "INSERT INTO runs(name, map_id, status, height, width, rows, start, goal, "
-                "settings, created, progress) VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, ?, ?, ?)",
+                "settings, created, progress, demos) "
+                "VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (name, map_id, len(rows), len(rows[0]), _dumps(rows), _dumps(start),
                  _dumps(goal), _dumps(dict(settings)), time.time(),
-                 _dumps({"episodes": 0, "env_steps": 0, "seconds": 0.0})),
+                 _dumps({"episodes": 0, "env_steps": 0, "seconds": 0.0}),
+                 _dumps([[list(cell) for cell in demo] for demo in demos] or None)),
             )  # fmt: skip
             run_id = cursor.lastrowid
         return self.get_run(run_id)  # type: ignore[arg-type]
@@ -464,6 +480,18 @@ class Store:
                 (run_id,),
             )
             return cursor.rowcount > 0
+
+
+def _migrate(db: sqlite3.Connection) -> str:
+    """Bring the open database up to :data:`_SCHEMA_VERSION` (inside the caller's transaction);
+    return the version it is at now (a newer database is left as it is)."""
+    version = db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0]
+    while version.isdigit() and int(version) in _MIGRATIONS:
+        for statement in _MIGRATIONS[int(version)]:
+            db.execute(statement)
+        version = str(int(version) + 1)
+        db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (version,))
+    return version
 
 
 def _decode(row: sqlite3.Row) -> dict[str, Any]:

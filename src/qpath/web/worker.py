@@ -5,7 +5,7 @@ socket pair as file descriptor ``FD``. Messages are length-prefixed byte strings
 (:class:`multiprocessing.connection.Connection` ``send_bytes``/``recv_bytes``) holding JSON, or raw
 ``.npz`` bytes; nothing is pickled. The server sends a job::
 
-    {"run_id", "rows", "start", "goal", "settings", "time_limit"}
+    {"run_id", "rows", "start", "goal", "settings", "demos", "time_limit"}
 
 and the worker answers, for that job:
 
@@ -117,12 +117,16 @@ def _run_job(job: dict[str, Any], send: Callable[..., None]) -> None:
     from ..grid import Grid
     from ..learn import train
     from ..plan import shortest_path
+    from .schemas import demos_on_grid
 
     send({"kind": "started"})  # the time limit counts from here, not from the warm-up
     rows = job["rows"]
     blocked = np.array([[ch == "#" for ch in row] for row in rows], dtype=bool)
     grid = Grid(blocked, start=tuple(job["start"]), goal=tuple(job["goal"]))
     kwargs = train_settings(job["settings"])
+    demos = demos_on_grid(
+        job.get("demos"), grid, corner_cutting=kwargs.get("corner_cutting", False)
+    )
     optimal = shortest_path(
         grid,
         metric=kwargs.get("metric", "octile"),
@@ -131,8 +135,11 @@ def _run_job(job: dict[str, Any], send: Callable[..., None]) -> None:
     reporter = _Reporter(
         grid, kwargs.get("metric", "octile"), kwargs.get("corner_cutting", False), send
     )
-    result = train(grid, **kwargs, time_limit=job["time_limit"], progress=reporter)
+    result = train(
+        grid, **kwargs, demos=demos or None, time_limit=job["time_limit"], progress=reporter
+    )
     summary, blobs = _pack_result(grid, result, optimal)
+    summary["demos"] = [demo.summary() for demo in demos]
     blobs = {name: data for name, data in blobs.items() if data is not None}
     send({"kind": "done", "result": summary, "blobs": list(blobs)}, blobs)
 

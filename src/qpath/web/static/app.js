@@ -11,6 +11,7 @@ const COLORS = {
   learned: "#1a9641",
   optimal: "#e66101",
   live: "#52b27a",
+  demo: "#5e3c99",
   start: "#2f6fd0",
   goal: "#d7301f",
 };
@@ -30,6 +31,7 @@ const state = {
   tool: "obstacle",
   cell: 40,
   overlay: { learned: null, optimal: null, live: null },
+  demo: [],
   runId: null,
   run: null,
   source: null,
@@ -115,7 +117,10 @@ function loadRows(mapRows, start, goal) {
       else if (ch === "G" && !g) g = [r, c];
     }
   });
+  state.demo = [];
+  showDemoMessage(null);
   setMap(height, width, blocked, s, g);
+  updateDemoStatus();
 }
 
 function resize(height, width) {
@@ -128,6 +133,9 @@ function resize(height, width) {
   const clamp = (cell) => (cell && cell[0] < height && cell[1] < width ? cell : null);
   const start = clamp(state.start) || [height - 1, 0];
   const goal = clamp(state.goal) || [0, width - 1];
+  if (!same(start, state.start) || !same(goal, state.goal)) {
+    clearDemo("Resizing moved the start or the goal: the demonstration was cleared.");
+  }
   blocked[start[0] * width + start[1]] = 0;
   blocked[goal[0] * width + goal[1]] = 0;
   setMap(height, width, blocked, start, goal);
@@ -136,6 +144,7 @@ function resize(height, width) {
 
 function mapEdited() {
   if (state.overlay.learned || state.overlay.optimal) clearOverlay();
+  checkDemo();
   updateTitle();
 }
 
@@ -224,11 +233,13 @@ function drawNow() {
   if (cell >= 6) {
     const thick = Math.max(2, Math.min(7, cell * 0.16));
     if (state.overlay.optimal) drawPath(state.overlay.optimal, COLORS.optimal, thick * 1.7, [thick * 2.2, thick * 1.6]);
+    if (state.demo.length) drawDemo(thick);
     if (state.overlay.live) drawPath(state.overlay.live, COLORS.live, thick * 0.9, [thick * 0.6, thick * 1.2]);
     if (state.overlay.learned) drawPath(state.overlay.learned, COLORS.learned, thick * 1.1, []);
   } else {  // big maps: thin solid lines, the optimal one wider beneath
     const thin = Math.max(1.2, cell * 0.55);
     if (state.overlay.optimal) drawPath(state.overlay.optimal, COLORS.optimal, thin * 1.8, []);
+    if (state.demo.length) drawPath(state.demo, COLORS.demo, thin, []);
     if (state.overlay.live) drawPath(state.overlay.live, COLORS.live, thin, []);
     if (state.overlay.learned) drawPath(state.overlay.learned, COLORS.learned, thin, []);
   }
@@ -264,6 +275,20 @@ function drawPath(path, color, lineWidth, dash) {
     if (i === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
   });
   ctx.stroke();
+  ctx.restore();
+}
+
+function drawDemo(thick) {
+  // dashed, with a dot on every demonstrated cell (wider than the learned line drawn over it)
+  drawPath(state.demo, COLORS.demo, thick, [thick * 1.5, thick * 1.2]);
+  const cell = state.cell;
+  ctx.save();
+  ctx.fillStyle = COLORS.demo;
+  for (const [r, c] of state.demo) {
+    ctx.beginPath();
+    ctx.arc((c + 0.5) * cell, (r + 0.5) * cell, thick * 0.85, 0, Math.PI * 2);
+    ctx.fill();
+  }
   ctx.restore();
 }
 
@@ -308,8 +333,9 @@ function setCell(r, c, value) {
   return true;
 }
 
-function paintLine(from, to, value) {
-  // Bresenham, so a fast drag leaves no gaps.
+function lineCells(from, to) {
+  // Bresenham: the cells from `from` to `to`, each a neighbour of the one before, so a fast
+  // drag leaves no gaps.
   let [r0, c0] = from;
   const [r1, c1] = to;
   const dr = Math.abs(r1 - r0);
@@ -317,14 +343,20 @@ function paintLine(from, to, value) {
   const sr = r0 < r1 ? 1 : -1;
   const sc = c0 < c1 ? 1 : -1;
   let err = dc - dr;
-  let changed = false;
+  const cells = [];
   for (;;) {
-    changed = setCell(r0, c0, value) || changed;
+    cells.push([r0, c0]);
     if (r0 === r1 && c0 === c1) break;
     const e2 = 2 * err;
     if (e2 > -dr) { err -= dr; c0 += sc; }
     if (e2 < dc) { err += dc; r0 += sr; }
   }
+  return cells;
+}
+
+function paintLine(from, to, value) {
+  let changed = false;
+  for (const [r, c] of lineCells(from, to)) changed = setCell(r, c, value) || changed;
   return changed;
 }
 
@@ -336,6 +368,7 @@ function placeEndpoint(which, cell) {
   }
   state.blocked[index(cell[0], cell[1])] = 0;
   paintPixel(index(cell[0], cell[1]));
+  if (!same(cell, state[which])) clearDemo(`Moving the ${which} cleared the demonstration.`);
   state[which] = cell;
   mapEdited();
   draw();
@@ -350,6 +383,10 @@ canvas.addEventListener("pointerdown", (event) => {
     placeEndpoint(state.tool, cell);
     return;
   }
+  if (state.tool === "demo") {
+    if (event.button === 0) startDemoStroke(cell);
+    return;
+  }
   const erase = state.tool === "erase" || event.button === 2 || state.blocked[index(cell[0], cell[1])] === 1;
   state.stroke = { value: erase ? 0 : 1, last: cell, changed: false };
   state.stroke.changed = setCell(cell[0], cell[1], state.stroke.value);
@@ -361,6 +398,10 @@ canvas.addEventListener("pointermove", (event) => {
   showHover(cell);
   if (!state.stroke || !cell) return;
   if (same(cell, state.stroke.last)) return;
+  if (state.stroke.demo) {
+    demoStrokeTo(cell);
+    return;
+  }
   state.stroke.changed = paintLine(state.stroke.last, cell, state.stroke.value) || state.stroke.changed;
   state.stroke.last = cell;
   draw();
@@ -381,10 +422,150 @@ function showHover(cell) {
     : "";
 }
 
-// --- map tools ----------------------------------------------------------------------------------
-document.querySelectorAll('input[name="tool"]').forEach((input) => {
-  input.addEventListener("change", () => { state.tool = input.value; });
+// --- the demonstration: a path from the start to the goal shown to the learner -------------------
+// The checks mirror the API's (qpath.learn.demo), in its words, so a bad step is explained at
+// once; the server checks the demonstration again when the training is posted.
+const cellText = ([r, c]) => `(${r},${c})`;
+const blockedAt = ([r, c]) => state.blocked[index(r, c)] === 1;
+const demoComplete = () => state.demo.length > 0 && same(state.demo[state.demo.length - 1], state.goal);
+
+function stepProblem(from, to) {
+  const dr = to[0] - from[0];
+  const dc = to[1] - from[1];
+  if (Math.max(Math.abs(dr), Math.abs(dc)) !== 1) return "the cells are not neighbours";
+  if (blockedAt(to)) return `${cellText(to)} is blocked`;
+  if (dr !== 0 && dc !== 0 && !$("corner_cutting").checked) {
+    for (const side of [[from[0], to[1]], [to[0], from[1]]]) {
+      if (blockedAt(side)) return `it cuts the corner of blocked ${cellText(side)} (corner cutting is off)`;
+    }
+  }
+  return null;
+}
+
+function extendDemo(cell) {
+  // Add `cell` to the demonstration (stepping back onto the cell before undoes the last step);
+  // return why it cannot be added, or null.
+  const demo = state.demo;
+  if (demo.length === 0) {
+    if (same(cell, state.start)) { demo.push(cell); return null; }
+    return `A demonstration begins at the start ${cellText(state.start)}: press there and drag to the goal.`;
+  }
+  const last = demo[demo.length - 1];
+  if (same(cell, last)) return null;
+  if (demo.length >= 2 && same(cell, demo[demo.length - 2])) { demo.pop(); return null; }
+  if (same(last, state.goal)) return "The demonstration already ends at the goal: step back along it, or clear it.";
+  const why = stepProblem(last, cell);
+  if (why) return `Step ${demo.length} ${cellText(last)} → ${cellText(cell)} is not a legal move: ${why}.`;
+  demo.push(cell);
+  return null;
+}
+
+function startDemoStroke(cell) {
+  // pressing on the demonstration cuts it back to that cell; elsewhere it is the next step
+  const at = state.demo.findLastIndex((c) => same(c, cell));
+  let problem = null;
+  if (at >= 0) state.demo.length = at + 1;
+  else problem = extendDemo(cell);
+  state.stroke = { demo: true, last: cell };
+  showDemoMessage(problem);
+  demoChanged();
+}
+
+function demoStrokeTo(cell) {
+  let problem = null;
+  for (const step of lineCells(state.stroke.last, cell).slice(1)) {
+    problem = extendDemo(step);
+    if (problem) break;
+  }
+  state.stroke.last = cell;
+  // keep the first reason a drag stopped (an obstacle), not the "not neighbours" that follow
+  if (!problem || $("demo-message").hidden) showDemoMessage(problem);
+  demoChanged();
+}
+
+function demoProblem() {
+  // why the demonstration no longer fits the map, or null
+  const demo = state.demo;
+  if (!same(demo[0], state.start)) return "it does not begin at the start.";
+  for (let k = 0; k < demo.length; k++) {
+    const [r, c] = demo[k];
+    if (r >= state.height || c >= state.width) return `${cellText(demo[k])} is outside the map.`;
+    if (blockedAt(demo[k])) return `${cellText(demo[k])} on it is now an obstacle.`;
+    const why = k > 0 && stepProblem(demo[k - 1], demo[k]);
+    if (why) return `step ${k} ${cellText(demo[k - 1])} → ${cellText(demo[k])} is no longer a legal move: ${why}.`;
+  }
+  return null;
+}
+
+function checkDemo() {
+  const problem = state.demo.length ? demoProblem() : null;
+  if (problem) clearDemo(`The demonstration was cleared: ${problem}`);
+}
+
+function clearDemo(message) {
+  if (state.demo.length === 0) return;
+  state.demo = [];
+  showDemoMessage(message);
+  demoChanged();
+}
+
+function showDemoMessage(text) {
+  const box = $("demo-message");
+  box.textContent = text || "";
+  box.hidden = !text;
+}
+
+function demoChanged() {
+  updateDemoStatus();
+  draw();
+}
+
+function updateDemoStatus() {
+  const moves = state.demo.length - 1;
+  $("clear-demo").disabled = state.demo.length === 0;
+  let text = "No demonstration.";
+  if (state.demo.length) {
+    text = `Demonstration: ${moves} move${moves === 1 ? "" : "s"}` +
+      (demoComplete() ? ", start to goal; it goes with the next training." : " so far; go on to the goal.");
+    const learner = currentLearner();
+    if (learner && !learner.q_settings) text += ` ${learner.name} checks it but gains nothing from it (the q learners do).`;
+  }
+  $("demo-status").textContent = text;
+}
+
+$("clear-demo").addEventListener("click", () => clearDemo(null));
+
+canvas.addEventListener("keydown", (event) => {
+  if (state.tool !== "demo" || !state.demo.length) return;
+  if (event.key === "Backspace" || event.key === "Delete") {
+    event.preventDefault();
+    state.demo.pop();
+    showDemoMessage(null);
+    demoChanged();
+  }
 });
+
+$("corner_cutting").addEventListener("change", checkDemo);
+
+// --- map tools ----------------------------------------------------------------------------------
+const TOOL_HINTS = {
+  obstacle: "Click or drag to paint obstacles (a stroke that starts on an obstacle erases; right button erases).",
+  erase: "Click or drag to erase obstacles.",
+  start: "Click a free cell to place the start.",
+  goal: "Click a free cell to place the goal.",
+  demo: "Press on the start and drag through neighbouring cells to the goal: the learner is shown " +
+    "this path. Step back along it to undo, press on it to cut it there; Backspace removes the last cell.",
+};
+
+function chooseTool(tool) {
+  state.tool = tool;
+  $("tool-hint").textContent = TOOL_HINTS[tool];
+}
+
+document.querySelectorAll('input[name="tool"]').forEach((input) => {
+  input.addEventListener("change", () => chooseTool(input.value));
+});
+chooseTool(state.tool);
 
 $("resize").addEventListener("click", () => {
   const max = state.info ? state.info.max_side : 512;
@@ -536,7 +717,7 @@ function updateForm() {
   document.querySelectorAll(".epsilon-only").forEach((el) => { el.hidden = !epsilon; });
 }
 
-$("learner").addEventListener("change", updateForm);
+$("learner").addEventListener("change", () => { updateForm(); updateDemoStatus(); });
 $("exploration").addEventListener("change", updateForm);
 
 function trainingBody() {
@@ -550,6 +731,7 @@ function trainingBody() {
     corner_cutting: $("corner_cutting").checked,
   };
   if (state.mapId) body.map_id = state.mapId;
+  if (state.demo.length) body.demos = [state.demo];
   for (const name of ["exploration", "init"]) {
     const el = $(name);
     if (!el.disabled && el.value) body[name] = el.value;
@@ -573,6 +755,7 @@ function showFormError(error) {
     const field = item.loc && item.loc[1];
     const el = field && $(field);
     if (el && el.tagName !== "CANVAS") el.classList.add("invalid");
+    if (field === "demos") showDemoMessage(error.message);
   }
 }
 
@@ -581,6 +764,10 @@ $("train-form").addEventListener("submit", async (event) => {
   showFormError(null);
   if (!state.start || !state.goal) {
     showFormError(new Error("Place the start and the goal first."));
+    return;
+  }
+  if (state.demo.length && !demoComplete()) {
+    showFormError(new Error("The demonstration does not reach the goal yet: draw it on to the goal, or clear it."));
     return;
   }
   $("train").disabled = true;
@@ -639,6 +826,7 @@ function resetRunCard(runId, status) {
   }
   $("verdict").hidden = true;
   $("path-nodes").hidden = true;
+  $("run-demos").hidden = true;
   $("run-error").hidden = true;
   $("downloads").innerHTML = '<li class="muted">Finish a run to download its files.</li>';
   $("cancel").disabled = !ACTIVE.has(status);
@@ -676,6 +864,7 @@ function showRun(run) {
   $("stat-time").textContent = formatSeconds(p.seconds);
   $("run-error").hidden = !run.error || run.status === "done";
   $("run-error").textContent = run.error || "";
+  showRunDemos(run);
   const result = run.result;
   if (result) {
     $("stat-episodes").textContent = formatInt(result.episodes);
@@ -709,6 +898,26 @@ function showRun(run) {
     draw();
   }
   showDownloads(run);
+}
+
+function showRunDemos(run) {
+  // what the run was shown: from the result when done (moves, cost against the optimum)
+  const demos = run.demos || [];
+  const box = $("run-demos");
+  box.hidden = demos.length === 0;
+  if (!demos.length) return;
+  const result = run.result;
+  const metric = (run.settings && run.settings.metric) || "octile";
+  const lines = demos.map((cells, i) => {
+    const name = demos.length > 1 ? `Demonstration ${i + 1}` : "Demonstration";
+    const summary = result && result.demos && result.demos[i];
+    if (!summary) return `${name}: ${cells.length - 1} moves.`;
+    const cost = summary[`cost_${metric}`];
+    const above = result.optimal_cost > 0 ? (cost / result.optimal_cost - 1) * 100 : 0;
+    const versus = above > 1e-7 ? `${above.toFixed(1)}% above the optimum` : "optimal";
+    return `${name}: ${summary.steps} moves, cost ${formatCost(cost)} (${versus}).`;
+  });
+  box.textContent = lines.join(" ");
 }
 
 async function loadCurve(runId) {
@@ -758,6 +967,10 @@ async function openRun(runId) {
     $("map-name").value = run.name;
     loadRows(run.map, run.start, run.goal);
     applySettings(run.settings);
+    const demos = run.demos || [];
+    state.demo = demos.length ? demos[0].map(([r, c]) => [r, c]) : [];
+    if (demos.length > 1) notify(`Run #${run.id} was shown ${demos.length} demonstrations; the map shows the first.`, "info");
+    demoChanged();
     resetRunCard(run.id, run.status);
     showRun(run);
     if (ACTIVE.has(run.status)) watch(run.id);
