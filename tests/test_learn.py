@@ -19,6 +19,7 @@ from qpath.learn import (
     greedy_path,
     train,
 )
+from qpath.mapio import random_map
 from qpath.plan import shortest_path
 
 PAPER_10X10_ROWS = [
@@ -289,6 +290,33 @@ def test_progress_is_called_between_chunks_with_growing_counts():
     assert all(b[0] >= a[0] and b[1] >= a[1] and b[2] >= a[2] for a, b in itertools.pairwise(calls))
 
 
+@pytest.mark.parametrize("learner", ["q", "dyna"])
+def test_a_four_argument_progress_gets_the_training_so_far(learner):
+    grid = random_map(24, 24, density=0.2, seed=3)
+    seen = []
+
+    def progress(episodes, env_steps, seconds, snapshot):
+        q = snapshot.q_table
+        seen.append((episodes, len(snapshot.episode_returns), len(snapshot.episode_seconds)))
+        if learner == "q":
+            assert q is not None and q.shape == (grid.cells, 8)
+        else:
+            assert q is None  # dyna builds its table at the end
+
+    result = train(grid, learner=learner, init="zero" if learner == "q" else None, seed=1,
+                   max_episodes=200, progress=progress)  # fmt: skip
+    assert seen, "progress was never called"
+    assert all(episodes == n_returns == n_seconds for episodes, n_returns, n_seconds in seen)
+    assert seen[-1][0] == result.episodes
+
+
+def test_a_three_argument_progress_is_called_without_the_snapshot():
+    calls = []
+    train(paper_10x10(), learner="q", init="zero", max_episodes=50,
+          progress=lambda episodes, steps, seconds: calls.append(episodes))  # fmt: skip
+    assert calls and calls[-1] <= 50
+
+
 # --- settings validation ---------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("kwargs", "word"),
@@ -359,10 +387,10 @@ module = sys.modules["qpath.learn.train"]  # (qpath.learn.train is also the func
 seen = []
 real_loop = module._loop
 
-def loop(settings, run_chunk, progress):
+def loop(settings, run_chunk, progress, *rest):
     if settings["max_episodes"] == 50:  # the user's call, not the warm-up
         seen.append([len(kernels.q_chunk.signatures), len(dstar.dyna_chunk.signatures)])
-    return real_loop(settings, run_chunk, progress)
+    return real_loop(settings, run_chunk, progress, *rest)
 
 module._loop = loop
 grid = Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
@@ -381,8 +409,9 @@ def test_kernels_are_ready_before_the_first_training_of_a_process_is_timed():
     import sys
 
     proc = subprocess.run(
-        [sys.executable, "-c", _FIRST_RUN], capture_output=True, text=True, check=True
+        [sys.executable, "-c", _FIRST_RUN], capture_output=True, text=True, check=False
     )
+    assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert data["before"] == [0, 0]
     assert data["seen"] == [[1, 0], [1, 1]]

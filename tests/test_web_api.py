@@ -30,7 +30,7 @@ from qpath.plan import shortest_path
 from qpath.web.app import create_app
 from qpath.web.store import Store
 
-from .conftest import serve_in_thread
+from .conftest import EXAMPLES, serve_in_thread
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_10 = ROOT / "examples" / "paper-10x10.txt"
@@ -615,3 +615,21 @@ def test_serve_refuses_a_database_that_is_a_folder_or_a_taken_port(capsys, tmp_p
         assert main(["--port", str(port), "--db", str(tmp_path / "y.db")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"cannot listen on 127.0.0.1:{port}" in err
+
+
+def test_live_progress_messages_carry_the_curve_and_the_greedy_path_so_far(monkeypatch):
+    """The worker's progress callback turns the learner's snapshot into the live view."""
+    from qpath.learn import train
+    from qpath.web import worker
+
+    monkeypatch.setattr(worker, "PROGRESS_INTERVAL", 0.0)
+    grid = read_map(EXAMPLES / "paper-10x10.txt")
+    sent = []
+    reporter = worker._Reporter(grid, "octile", False, sent.append)
+    result = train(grid, learner="q", init="zero", seed=2, progress=reporter)
+    assert sent and all(m["kind"] == "progress" for m in sent)
+    last = sent[-1]
+    assert last["progress"]["episodes"] == result.episodes
+    assert last["curve"]["total_episodes"] == result.episodes
+    assert last["path"][0] == list(grid.start)
+    assert last["path"] == [list(cell) for cell in result.path]

@@ -24,7 +24,7 @@ what the learner has seen (no referee involved), or at a limit.
 
 from .demo import DemoError, Demonstration, demo_from_cells, parse_demo, read_demo
 from .explore import EXPLORATIONS, Schedule
-from .result import STOP_REASONS, GreedyPath, TrainingResult, greedy_path
+from .result import STOP_REASONS, GreedyPath, TrainingResult, TrainingSnapshot, greedy_path
 from .train import DEFAULT_LEARNER, INITS, LEARNERS, LearnerSpec, initial_q, train, train_world
 from .world import World, env_step, free_space_distance
 
@@ -40,6 +40,7 @@ __all__ = [
     "LearnerSpec",
     "Schedule",
     "TrainingResult",
+    "TrainingSnapshot",
     "World",
     "demo_from_cells",
     "env_step",

@@ -11,11 +11,35 @@ from ..errors import InputError
 from ..grid import MOVED, Cell, Grid
 from .world import World
 
-__all__ = ["STOP_REASONS", "GreedyPath", "TrainingResult", "greedy_path"]
+__all__ = ["STOP_REASONS", "GreedyPath", "TrainingResult", "TrainingSnapshot", "greedy_path"]
 
 #: Why training stopped. ``converged``: the greedy path is proven optimal (see the learners);
 #: ``unreachable``: the learner proved that the goal cannot be reached from the start.
 STOP_REASONS = ("converged", "max_episodes", "max_env_steps", "time_limit", "unreachable")
+
+
+class TrainingSnapshot:
+    """Training so far, handed to a ``progress`` callback as its fourth argument.
+
+    Valid during the call only: :attr:`q_table` is the learner's live table (``None`` for
+    ``dyna``, whose table is built at the end), so copy what you keep. The per-episode arrays
+    are built when first read.
+    """
+
+    def __init__(self, returns: list, seconds: list, q_table: np.ndarray | None) -> None:
+        self._returns = returns
+        self._seconds = seconds
+        self.q_table = q_table
+
+    @property
+    def episode_returns(self) -> np.ndarray:
+        """The return of every episode so far."""
+        return np.concatenate(self._returns) if self._returns else np.zeros(0)
+
+    @property
+    def episode_seconds(self) -> np.ndarray:
+        """Wall time at the end of every episode so far (cumulative, as in the result)."""
+        return np.concatenate(self._seconds) if self._seconds else np.zeros(0)
 
 
 class GreedyPath(NamedTuple):

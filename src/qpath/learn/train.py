@@ -38,6 +38,7 @@ first episode, under the same stop rules, which may then hold after 0 episodes.
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from collections.abc import Callable
@@ -49,7 +50,7 @@ from ..errors import InputError
 from ..grid import Grid
 from . import demo, dstar, kernels
 from .explore import EXPLORATION_CODE, Schedule, new_rng
-from .result import TrainingResult, greedy_path
+from .result import TrainingResult, TrainingSnapshot, greedy_path
 from .world import World, free_space_distance
 
 __all__ = ["DEFAULT_LEARNER", "INITS", "LEARNERS", "LearnerSpec", "train", "train_world"]
@@ -122,7 +123,9 @@ LEARNERS: dict[str, LearnerSpec] = {
 }
 DEFAULT_LEARNER = "dyna"
 
-ProgressFn = Callable[[int, int, float], object]
+#: ``progress(episodes, env_steps, seconds)``, or with a fourth parameter, the
+#: :class:`~qpath.learn.TrainingSnapshot` of the training so far.
+ProgressFn = Callable[..., object]
 
 
 def train(
@@ -155,8 +158,10 @@ def train(
     are a number (the start value) or a ``(start, decay per episode, floor)`` triple. Training
     stops when the greedy path is proven optimal (``stop_reason='converged'``), or at
     ``max_episodes``, ``max_env_steps`` or ``time_limit`` seconds; ``progress(episodes_done,
-    env_steps, seconds)`` is called between chunks of episodes. Every value is checked; a bad one
-    raises :class:`~qpath.errors.InputError` naming the parameter.
+    env_steps, seconds)`` is called between chunks of episodes (a callback that takes a fourth
+    argument also gets a :class:`~qpath.learn.TrainingSnapshot`: the returns and the Q-table so
+    far). Every value is checked; a bad one raises :class:`~qpath.errors.InputError` naming the
+    parameter.
 
     ``demos`` is a list of demonstrations (:class:`~qpath.learn.Demonstration`, or sequences of
     cells), checked here on ``grid`` before training (:mod:`qpath.learn.demo`); the learner is
@@ -205,9 +210,7 @@ def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> T
     if not isinstance(learner, str) or learner not in LEARNERS:
         raise InputError(f"unknown learner {learner!r}; choose one of {', '.join(LEARNERS)}")
     spec = LEARNERS[learner]
-    progress = options.pop("progress", None)
-    if progress is not None and not callable(progress):
-        raise InputError("progress must be a callable progress(episodes, env_steps, seconds)")
+    progress = _progress_with_snapshot(options.pop("progress", None))
     demos = demo.check_for_world(options.pop("demos", None), world)
     shaping = options.pop("demo_shaping", None)
     settings = _resolve(spec, world, options)
@@ -218,6 +221,21 @@ def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> T
     if spec.kind == "q":
         return _run_q(spec, world, settings, progress, demos)
     return demo.mark_unseeded(_run_dyna(spec, world, settings, progress), demos)
+
+
+def _progress_with_snapshot(progress) -> Callable[..., object] | None:
+    """``progress`` as a callback of four arguments (a three-argument one skips the snapshot)."""
+    if progress is None:
+        return None
+    if not callable(progress):
+        raise InputError("progress must be a callable progress(episodes, env_steps, seconds)")
+    try:
+        inspect.signature(progress).bind(0, 0, 0.0, None)
+    except TypeError:
+        return lambda episodes, steps, seconds, _snapshot: progress(episodes, steps, seconds)
+    except ValueError:  # no signature to read (some builtins): the documented three arguments
+        return lambda episodes, steps, seconds, _snapshot: progress(episodes, steps, seconds)
+    return progress
 
 
 #: (learner kind, with demonstrations) pairs whose kernels have run in this process.
@@ -396,8 +414,11 @@ class _History:
         )
 
 
-def _loop(settings: dict, run_chunk, progress) -> tuple[_History, int, int, float, str]:
-    """Call ``run_chunk(n_episodes, step_budget, returns, lengths, hits)`` until a stop."""
+def _loop(
+    settings: dict, run_chunk, progress, q_table=None
+) -> tuple[_History, int, int, float, str]:
+    """Call ``run_chunk(n_episodes, step_budget, returns, lengths, hits)`` until a stop;
+    ``progress`` gets a snapshot with ``q_table``, the learner's live table (if it has one)."""
     history = _History()
     episodes = steps = 0
     chunk = 1
@@ -416,7 +437,8 @@ def _loop(settings: dict, run_chunk, progress) -> tuple[_History, int, int, floa
         steps += int(used)
         elapsed = te - t0
         if progress is not None:
-            progress(episodes, steps, elapsed)
+            snapshot = TrainingSnapshot(history.returns, history.seconds, q_table)
+            progress(episodes, steps, elapsed, snapshot)
         if status == kernels.CONVERGED:
             reason = "converged"
         elif status == kernels.UNREACHABLE:
@@ -566,7 +588,7 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
             lengths, hits,
         )  # fmt: skip
 
-    history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress)
+    history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress, q)
     history.seconds = [part + demo_seconds for part in history.seconds]
     seconds += demo_seconds
     stats["final_exploration_value"] = float(sched[0]) if kind else 0.0

@@ -147,11 +147,9 @@ def _run_job(job: dict[str, Any], send: Callable[..., None]) -> None:
 class _Reporter:
     """The ``progress`` callback: throttled progress messages to the server.
 
-    Besides the counters it sends the reward curve so far and the current greedy path. The
-    learner's ``progress(episodes, env_steps, seconds)`` callback does not hand those over, so
-    until it does (see :func:`_peek_training`), they are read from the training loop that calls
-    back: if that ever fails, the page still gets the counters, and the curve and the path at
-    the end.
+    Besides the counters it sends the reward curve so far and the current greedy path, from the
+    learner's :class:`~qpath.learn.TrainingSnapshot` (``dyna`` builds its table only at the end,
+    so its live view has the curve but no path).
     """
 
     def __init__(self, grid, metric: str, corner_cutting: bool, send: Callable[..., None]):
@@ -162,7 +160,7 @@ class _Reporter:
         self.last = 0.0
         self.parent = os.getppid()
 
-    def __call__(self, episodes_done: int, env_steps: int, seconds: float, *_, **__) -> None:
+    def __call__(self, episodes_done: int, env_steps: int, seconds: float, snapshot) -> None:
         if os.getppid() != self.parent:  # the server is gone: stop training for nobody
             raise SystemExit(0)
         now = time.monotonic()
@@ -174,46 +172,16 @@ class _Reporter:
             "env_steps": int(env_steps),
             "seconds": float(seconds),
         }
-        curve = path = None
-        try:
-            returns, elapsed, q_table = _peek_training(sys._getframe(1))
-            if returns is not None:
-                curve = bin_curve(returns, elapsed, LIVE_CURVE_POINTS)
-            if q_table is not None:
-                from ..learn import greedy_path
+        curve = bin_curve(snapshot.episode_returns, snapshot.episode_seconds, LIVE_CURVE_POINTS)
+        path = None
+        if snapshot.q_table is not None:
+            from ..learn import greedy_path
 
-                walk = greedy_path(
-                    q_table, self.grid, metric=self.metric, corner_cutting=self.corner_cutting
-                )
-                path = [[int(r), int(c)] for r, c in walk.path]
-        except Exception:  # the live extras are a nicety; never fail a training for them
-            curve = path = None
+            walk = greedy_path(
+                snapshot.q_table, self.grid, metric=self.metric, corner_cutting=self.corner_cutting
+            )
+            path = [[int(r), int(c)] for r, c in walk.path]
         self.send({"kind": "progress", "progress": progress, "curve": curve, "path": path})
-
-
-def _peek_training(frame) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
-    """The returns, cumulative seconds and Q-table so far, read from the learner's loop frame.
-
-    A stopgap until :func:`qpath.learn.train` hands a snapshot to its progress callback: the
-    loop calling back holds ``history`` (lists of per-chunk arrays ``returns`` / ``seconds``)
-    and ``run_chunk``, a closure over the Q learners' live table ``q``. Anything missing gives
-    ``None``; nothing is written.
-    """
-    local = frame.f_locals
-    returns = elapsed = q_table = None
-    history = local.get("history")
-    parts = getattr(history, "returns", None)
-    times = getattr(history, "seconds", None)
-    if isinstance(parts, list) and isinstance(times, list) and len(parts) == len(times):
-        returns = np.concatenate(parts) if parts else np.zeros(0)
-        elapsed = np.concatenate(times) if times else np.zeros(0)
-    chunk = local.get("run_chunk")
-    code, cells = getattr(chunk, "__code__", None), getattr(chunk, "__closure__", None)
-    if code is not None and cells is not None and "q" in code.co_freevars:
-        value = cells[code.co_freevars.index("q")].cell_contents
-        if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[1] == 8:
-            q_table = value
-    return returns, elapsed, q_table
 
 
 def bin_curve(
