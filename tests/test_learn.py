@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -274,6 +275,52 @@ def test_limits_stop_training_with_their_reason():
     grid = Grid(walled, start=(0, 0), goal=(29, 29))
     result = train(grid, learner="q", time_limit=0.05, max_episodes=10**9, max_env_steps=10**12)
     assert result.stop_reason == "time_limit" and 0.05 <= result.train_seconds < 1.0
+
+
+def _small_dyna_calls(monkeypatch, steps: int) -> None:
+    """Make every dyna kernel call pause inside its episode after ``steps`` env steps."""
+    train_module = sys.modules["qpath.learn.train"]
+    monkeypatch.setattr(train_module, "_FIRST_PAUSE_STEPS", steps)
+    monkeypatch.setattr(train_module, "_MIN_PAUSE_STEPS", steps)
+    monkeypatch.setattr(train_module, "_MAX_PAUSE_STEPS", steps)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_dyna_paused_inside_its_episode_learns_exactly_the_same(monkeypatch, seed):
+    grid = random_map(48, 48, density=0.3, seed=seed)
+    whole = train(grid, learner="dyna")
+    calls = []
+    _small_dyna_calls(monkeypatch, 97)
+    paused = train(grid, learner="dyna", progress=lambda *a: calls.append(a))
+    assert len(calls) > 10, "the episode was not paused"
+    assert (paused.episodes, paused.env_steps, paused.stop_reason) == (
+        whole.episodes, whole.env_steps, whole.stop_reason,
+    )  # fmt: skip
+    for name in ("q_table", "queried", "episode_returns", "episode_lengths", "episode_hits"):
+        assert np.array_equal(getattr(paused, name), getattr(whole, name)), name
+    assert paused.nodes == whole.nodes and paused.stats == whole.stats
+
+
+def test_dyna_stops_inside_its_episode_at_the_time_limit(monkeypatch):
+    """The time limit is checked between kernel calls, and a dyna call pauses inside its one
+    long episode; the episode cut short is the run's last, with every env step counted."""
+
+    class Clock:  # one second a reading: any time limit below a second ends the first call
+        now = 0.0
+
+        def perf_counter(self):
+            self.now += 1.0
+            return self.now
+
+    train_module = sys.modules["qpath.learn.train"]
+    _small_dyna_calls(monkeypatch, 500)
+    monkeypatch.setattr(train_module, "time", Clock())
+    grid = random_map(48, 48, density=0.3, seed=0)
+    result = train(grid, learner="dyna", time_limit=0.5)
+    assert result.stop_reason == "time_limit" and not result.converged
+    assert result.episodes == 1 and result.env_steps == 500
+    assert result.episode_lengths.tolist() == [500]
+    assert result.episode_returns[0] < 0  # minus the cost walked so far
 
 
 def test_max_episode_steps_truncates_episodes():

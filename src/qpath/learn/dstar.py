@@ -51,6 +51,7 @@ from .kernels import (
     CONVERGED,
     FREE,
     OUT_OF_STEPS,
+    PAUSED,
     RUNNING,
     SQRT2,
     UNKNOWN,
@@ -79,6 +80,13 @@ IDLE_ROUNDS = 40
 #: straight for the goal in every episode; 1 once a round reached a cell next to the goal.
 EXPLORED, SLACK, LAST, GROWTH, LOWER = 0, 1, 2, 3, 4
 ROUND, FRESH, HEADING, TOUCHED = 0, 1, 2, 3
+#: An episode paused by a call's step allowance (:data:`~qpath.learn.kernels.PAUSED`) keeps its
+#: state in ``state`` (from ``ACTIVE``: 1 while paused, then the robot, hits, length, depth,
+#: phase, the round's two flags, idle decisions, the last decision's step relative to the pause)
+#: and ``bounds`` (the cost walked, the round's bound).
+ACTIVE, ROBOT, HITS, LENGTH, DEPTH, PHASE, DEFERRED, ONE_WAY, IDLE, LAST_STEPS = range(4, 14)
+WALKED, BOUND = 5, 6
+STATE_SIZE, BOUNDS_SIZE = 14, 7
 #: ``stack_flag`` of an exploration stack entry: nothing deferred in its subtree so far,
 #: something deferred, a cell entered again (already explored) and left at once.
 DONE_BELOW, DEFERRED_BELOW, REVISIT = 0, 1, 2
@@ -362,9 +370,13 @@ def dyna_chunk(
     out_length,
     out_hits,
     counters,
+    pause_steps,
 ):
     """Run up to ``episode_budget`` dyna episodes. Returns ``(episodes, env_steps, status)``.
 
+    After ``pause_steps`` env steps inside an episode the call returns ``PAUSED`` with the
+    episode's state saved (see :data:`ACTIVE`); the next call goes on with it exactly where it
+    stopped, so pausing changes nothing but when the caller gets control back.
     ``state`` / ``bounds`` carry the rounds over chunks (see :data:`EXPLORED`, :data:`ROUND`);
     ``counters``: sweep expansions, surprising transitions, sweeps, exploration rounds. Every
     step of every phase is written out here (one :func:`env_step` per step, no nested call that
@@ -375,23 +387,51 @@ def dyna_chunk(
     episodes = 0
     status = RUNNING
     while episodes < episode_budget:
-        if steps >= step_budget:
-            status = OUT_OF_STEPS
-            break
-        robot = start
-        walked = 0.0
-        hits = 0
-        length = 0
-        depth = 0  # the exploration stack (EXPLORE) or the path walked so far (WALK, RETURN)
-        phase = DECIDE
-        bound = 0.0
-        deferred = False  # this round left out a move into a cell past the bound
-        one_way = False  # ... or into a cell known to have no way back
-        idle = 0  # decisions in a row without a step in between
-        last_steps = -1
-        if state[HEADING] == 1:
-            phase = HEAD
+        if state[ACTIVE] == 1:  # the episode the last call paused
+            state[ACTIVE] = 0
+            robot = state[ROBOT]
+            hits = state[HITS]
+            length = state[LENGTH]
+            depth = state[DEPTH]
+            phase = state[PHASE]
+            deferred = state[DEFERRED] == 1
+            one_way = state[ONE_WAY] == 1
+            idle = state[IDLE]
+            last_steps = state[LAST_STEPS]
+            walked = bounds[WALKED]
+            bound = bounds[BOUND]
+        else:
+            if steps >= step_budget:
+                status = OUT_OF_STEPS
+                break
+            robot = start
+            walked = 0.0
+            hits = 0
+            length = 0
+            depth = 0  # the exploration stack (EXPLORE) or the path walked so far (WALK, RETURN)
+            phase = DECIDE
+            bound = 0.0
+            deferred = False  # this round left out a move into a cell past the bound
+            one_way = False  # ... or into a cell known to have no way back
+            idle = 0  # decisions in a row without a step in between
+            last_steps = -1
+            if state[HEADING] == 1:
+                phase = HEAD
         while robot != goal and length < max_episode_steps and steps < step_budget:
+            if steps >= pause_steps:  # save the episode; the next call goes on with it
+                state[ACTIVE] = 1
+                state[ROBOT] = robot
+                state[HITS] = hits
+                state[LENGTH] = length
+                state[DEPTH] = depth
+                state[PHASE] = phase
+                state[DEFERRED] = 1 if deferred else 0
+                state[ONE_WAY] = 1 if one_way else 0
+                state[IDLE] = idle
+                state[LAST_STEPS] = last_steps - steps  # the next call counts its steps from 0
+                bounds[WALKED] = walked
+                bounds[BOUND] = bound
+                return episodes, steps, PAUSED
             if phase != HEAD and phase != WALK and 2 * length >= max_episode_steps:
                 # exploring does not fit into an episode: from now on head for the goal
                 state[HEADING] = 1

@@ -38,8 +38,9 @@ from .explore import BOLTZMANN, EPSILON, bits_to_unit, rng_uniform, splitmix
 from .world import DELTA_COL, DELTA_ROW, env_step
 
 UNKNOWN, FREE, BLOCKED = 0, 1, 2
-#: Kernel status codes.
-RUNNING, CONVERGED, OUT_OF_STEPS, UNREACHABLE = 0, 1, 2, 3
+#: Kernel status codes (``PAUSED``: the call's step allowance ran out inside an episode, which
+#: the next call goes on with).
+RUNNING, CONVERGED, OUT_OF_STEPS, UNREACHABLE, PAUSED = 0, 1, 2, 3, 4
 #: Stop certificates of the Q learners (``CERT_NONE``: run to the limits, for benchmarks).
 CERT_NONE, CERT_Q_BOUND, CERT_MODEL = 0, 1, 2
 SQRT2 = math.sqrt(2.0)

@@ -2,8 +2,12 @@
 
 Whole episodes run inside numba kernels; Python only loops over chunks of episodes (for the time
 limit, the progress callback and per-episode timing: each chunk is timed and its time spread
-over its episodes by env steps). :func:`train` builds the :class:`World` from the map and hands
-only the world to the learner.
+over its episodes by env steps), each chunk sized to take about 20 ms. A ``dyna`` episode can be
+long (it explores until it can prove the path), so its kernel also pauses inside an episode
+after a step allowance sized the same way and goes on with it in the next call: the time limit
+and the progress callback hold inside an episode too, and a run stopped there counts the episode
+cut short. :func:`train` builds the :class:`World` from the map and hands only the world to the
+learner.
 
 Rewards (``q``, ``q-replay``)
     ``-hit_penalty`` (default 1, the paper's "negative reward" for a wall or obstacle hit) for a
@@ -385,6 +389,27 @@ def _resolve(spec: LearnerSpec, world: World, options: dict) -> dict:
 # --- the chunked loop ---------------------------------------------------------------------------
 _TARGET_CHUNK_SECONDS = 0.02
 _MAX_CHUNK = 1 << 20
+#: dyna's env steps per call inside an episode: the first allowance, and its bounds.
+_FIRST_PAUSE_STEPS = 1 << 16
+_MIN_PAUSE_STEPS = 1 << 10
+_MAX_PAUSE_STEPS = 1 << 40
+
+
+def _target_seconds(settings: dict) -> float:
+    """How long one kernel call should take: short enough for progress and the time limit."""
+    limit = settings["time_limit"]
+    return _TARGET_CHUNK_SECONDS if limit is None else min(_TARGET_CHUNK_SECONDS, limit / 20)
+
+
+def _resize(size: int, span: float, settings: dict, *, low: int, high: int) -> int:
+    """The next chunk size after one of ``size`` took ``span`` seconds: doubled when it took
+    under half the target, halved when over twice it."""
+    target = _target_seconds(settings)
+    if span < target / 2:
+        return min(size * 2, high)
+    if span > target * 2:
+        return max(size // 2, low)
+    return size
 
 
 class _History:
@@ -450,14 +475,7 @@ def _loop(
         elif limit is not None and elapsed >= limit:
             reason = "time_limit"
         else:
-            span = te - tc
-            target = (
-                _TARGET_CHUNK_SECONDS if limit is None else min(_TARGET_CHUNK_SECONDS, limit / 20)
-            )
-            if span < target / 2:
-                chunk = min(chunk * 2, _MAX_CHUNK)
-            elif span > target * 2 and chunk > 1:
-                chunk //= 2
+            chunk = _resize(chunk, te - tc, settings, low=1, high=_MAX_CHUNK)
             continue
         return history, episodes, steps, time.perf_counter() - t0, reason
 
@@ -622,8 +640,8 @@ def _run_dyna(spec, world, settings, progress) -> TrainingResult:
     stack_next = np.empty(cells + 1, dtype=np.int8)
     stack_flag = np.empty(cells + 1, dtype=np.int8)
     done = np.zeros(cells, dtype=np.int8)  # 1: explored for good (nothing deferred below it)
-    state = np.zeros(4, dtype=np.int64)  # see dstar.ROUND, FRESH, HEADING, TOUCHED
-    bounds = np.zeros(5)  # see dstar.EXPLORED, dstar.SLACK, dstar.LAST, dstar.GROWTH, dstar.LOWER
+    state = np.zeros(dstar.STATE_SIZE, dtype=np.int64)  # see dstar.ROUND, ..., dstar.ACTIVE
+    bounds = np.zeros(dstar.BOUNDS_SIZE)  # see dstar.EXPLORED, ..., dstar.WALKED
     bounds[dstar.SLACK] = dstar.FIRST_SLACK
     bounds[dstar.GROWTH] = dstar.SLACK_GROWTH
     counters = np.zeros(4, dtype=np.int64)
@@ -641,16 +659,36 @@ def _run_dyna(spec, world, settings, progress) -> TrainingResult:
     run_sweep()
     init_seconds = time.perf_counter() - t0
 
+    # one dyna episode may be long (it explores until it can prove the path): a call pauses
+    # inside it after ``allowance`` env steps, sized like the chunks, so the time limit and the
+    # progress callback are honoured inside an episode too
+    allowance = [_FIRST_PAUSE_STEPS]
+
     def run_chunk(n, budget, returns, lengths, hits):
-        return dstar.dyna_chunk(
+        tc = time.perf_counter()
+        result = dstar.dyna_chunk(
             world.next_node, world.outcome, queried, width, height, world.start, world.goal,
             cost, octile, cc, g, tentative, heap, pos, key1, learned, cell_known, seen, stamp,
             path_move, through, visit, stack, stack_move, stack_next, stack_flag, done, state,
             bounds,
             settings["max_episode_steps"], budget, n, returns, lengths, hits, counters,
+            allowance[0],
         )  # fmt: skip
+        if result[2] == kernels.PAUSED:
+            allowance[0] = _resize(
+                allowance[0], time.perf_counter() - tc, settings,
+                low=_MIN_PAUSE_STEPS, high=_MAX_PAUSE_STEPS,
+            )  # fmt: skip
+        return result
 
     history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress)
+    if state[dstar.ACTIVE] == 1:  # stopped inside an episode: it counts, cut short
+        state[dstar.ACTIVE] = 0
+        history.add(
+            np.array([-bounds[dstar.WALKED]]), np.array([state[dstar.LENGTH]]),
+            np.array([state[dstar.HITS]]), seconds, seconds,
+        )  # fmt: skip
+        episodes += 1
     history.seconds = [part + init_seconds for part in history.seconds]
     t1 = time.perf_counter()
     if state[dstar.FRESH] != 1:  # stopped at a limit: values for the start
