@@ -235,9 +235,7 @@ def _progress_with_snapshot(progress) -> Callable[..., object] | None:
         raise InputError("progress must be a callable progress(episodes, env_steps, seconds)")
     try:
         inspect.signature(progress).bind(0, 0, 0.0, None)
-    except TypeError:
-        return lambda episodes, steps, seconds, _snapshot: progress(episodes, steps, seconds)
-    except ValueError:  # no signature to read (some builtins): the documented three arguments
+    except (TypeError, ValueError):  # three arguments, or no signature to read (some builtins)
         return lambda episodes, steps, seconds, _snapshot: progress(episodes, steps, seconds)
     return progress
 
