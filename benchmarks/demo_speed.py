@@ -35,7 +35,7 @@ CONFIGS = [
     ("q, paper settings (init random)", {"learner": "q", "init": "random"}),
     ("q (init heuristic)", {"learner": "q"}),
     ("q-replay (init heuristic)", {"learner": "q-replay"}),
-    ("dyna (demos not used yet)", {"learner": "dyna"}),
+    ("dyna", {"learner": "dyna"}),
 ]
 
 

@@ -245,7 +245,7 @@ def test_settings_record_the_demonstrations_and_the_shaping():
     assert (result.settings["demos"], result.settings["demo_shaping"]) == (2, 0.5)
     assert train(grid, learner="q", demos=[OPTIMAL10]).settings["demo_shaping"] == 0.0
     dyna = train(grid, learner="dyna", demos=[OPTIMAL10])
-    assert dyna.settings["demo_shaping"] is None and dyna.stats["demo_model_seeded"] is False
+    assert dyna.settings["demo_shaping"] is None and dyna.stats["demo_model_seeded"] is True
 
 
 # --- the CLI with good demonstrations ------------------------------------------------------

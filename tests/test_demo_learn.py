@@ -23,6 +23,7 @@ from qpath.learn.demo import (
     example_demos,
     shortcut_cost,
 )
+from qpath.mapio import random_map
 from qpath.plan import shortest_path
 
 from .conftest import SMALL_MAPS, movingai_file
@@ -160,6 +161,24 @@ def test_an_optimal_demonstration_saves_the_papers_learner_episodes():
     without = [train(grid, seed=s, **CONFIGS["q-paper"]).episodes for s in range(9)]
     with_demo = [train(grid, seed=s, demos=[demo], **CONFIGS["q-paper"]).episodes for s in range(9)]
     assert np.median(with_demo) < np.median(without)
+
+
+def test_an_optimal_demonstration_saves_dyna_env_steps():
+    """dyna starts with the demonstrated moves known and never explores past their cost."""
+    maps = [paper_8x8(), paper_10x10()]
+    maps += [random_map(40, 40, density=0.25, seed=seed) for seed in range(6)]
+    without, shown = [], []
+    for grid in maps:
+        best = shortest_path(grid)
+        demo = demo_from_cells(best.path, grid)
+        plain = train(grid, learner="dyna")
+        told = train(grid, learner="dyna", demos=[demo])
+        _check(told, grid, best.cost)
+        assert told.stats["demo_model_seeded"] and told.stats["demo_transitions"] == demo.steps
+        without.append(plain.env_steps)
+        shown.append(told.env_steps)
+    assert all(b <= a for a, b in zip(without, shown, strict=True)), (without, shown)
+    assert sum(shown) < 0.9 * sum(without), (without, shown)
 
 
 @pytest.mark.parametrize("config", CONFIGS)

@@ -71,10 +71,13 @@ rules only accept a greedy path proven optimal from what the learner has seen, a
 transitions are true. It can only cost episodes, as misleading advice does.
 
 ``dyna`` plans with undiscounted costs on an optimistic model (untried moves assumed free), so a
-demonstration tells it little it does not already assume. Seeding its model needs a hook in its
-set-up (:func:`seed_model` on its model arrays before ``dyna_init``) that is not there yet: for
-now ``dyna`` validates the demonstrations and trains as without them
-(``stats['demo_model_seeded']`` is ``False``).
+demonstration's moves tell it little it does not already assume; what it gains is a *known*
+path: its model starts with the demonstrated transitions (their cells known free, their moves
+known, so it need not try them), and no exploration round looks past the cheapest
+demonstration's cost, since the region within it already holds that path
+(:func:`~qpath.learn.dstar.seed_demonstrations`, ``bounds[CAP]``; ``stats['demo_model_seeded']``
+is ``True``). Its proof is unchanged: the path it walks must cost what its model's value of the
+start says, so a poor demonstration only caps the search higher.
 
 >>> from qpath.grid import Grid
 >>> grid = Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
@@ -758,10 +761,3 @@ def resolve_demo_settings(kind: str, settings: dict, demos: tuple, shaping) -> N
         shaping = DEFAULT_SHAPING
     settings["demos"] = len(demos)
     settings["demo_shaping"] = (shaping or 0.0) if demos and kind == "q" else None
-
-
-def mark_unseeded(result, demos: tuple):
-    """A ``dyna`` result with ``stats['demo_model_seeded'] = False`` when demos were given."""
-    if not demos:
-        return result
-    return replace(result, stats={**result.stats, "demo_model_seeded": False})

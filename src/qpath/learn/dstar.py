@@ -86,7 +86,10 @@ ROUND, FRESH, HEADING, TOUCHED = 0, 1, 2, 3
 #: and ``bounds`` (the cost walked, the round's bound).
 ACTIVE, ROBOT, HITS, LENGTH, DEPTH, PHASE, DEFERRED, ONE_WAY, IDLE, LAST_STEPS = range(4, 14)
 WALKED, BOUND = 5, 6
-STATE_SIZE, BOUNDS_SIZE = 14, 7
+#: ``bounds[CAP]``: the cost of a path known to be legal (the cheapest demonstration; ``inf``
+#: without one). No round needs a bound above it: the region within it holds that path.
+CAP = 7
+STATE_SIZE, BOUNDS_SIZE = 14, 8
 #: ``stack_flag`` of an exploration stack entry: nothing deferred in its subtree so far,
 #: something deferred, a cell entered again (already explored) and left at once.
 DONE_BELOW, DEFERRED_BELOW, REVISIT = 0, 1, 2
@@ -312,6 +315,16 @@ def _record(s, a, s2, out, width, height, learned, cell_known, corner_cutting):
         cell_known[s + DELTA_ROW[a] * width] = FREE
 
 
+@nb.njit(cache=True)
+def seed_demonstrations(transitions, width, height, learned, cell_known, corner_cutting):
+    """Record demonstrated ``(state, move, next_state)`` rows (legal moves, checked on the map)
+    in the model, as if the robot had made them: they are facts it is told, not env queries."""
+    for i in range(transitions.shape[0]):
+        s = transitions[i, 0]
+        _record(s, transitions[i, 1], transitions[i, 2], MOVED, width, height, learned,
+                cell_known, corner_cutting)  # fmt: skip
+
+
 @nb.njit(cache=True, inline="always")
 def _known_outcome(u, a, t, width, learned, cell_known, corner_cutting):
     """What the learner knows of move ``a`` from ``u`` to ``t`` (``t`` inside the map): ``1`` it
@@ -492,6 +505,7 @@ def dyna_chunk(
                     continue
                 value = bounds[LOWER] if bounds[LOWER] < np.inf else 0.0
                 bound = max(value, bounds[LAST]) * (1.0 + bounds[SLACK])
+                bound = max(value, min(bound, bounds[CAP]))  # never past a known path's cost
                 bounds[SLACK] *= bounds[GROWTH]
                 bounds[LAST] = bound
                 state[ROUND] += 1

@@ -224,7 +224,7 @@ def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> T
     _make_ready(spec.kind, bool(demos))
     if spec.kind == "q":
         return _run_q(spec, world, settings, progress, demos)
-    return demo.mark_unseeded(_run_dyna(spec, world, settings, progress), demos)
+    return _run_dyna(spec, world, settings, progress, demos)
 
 
 def _progress_with_snapshot(progress) -> Callable[..., object] | None:
@@ -613,7 +613,7 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     )
 
 
-def _run_dyna(spec, world, settings, progress) -> TrainingResult:
+def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     t0 = time.perf_counter()
     height, width = world.shape
     cells = world.cells
@@ -642,7 +642,15 @@ def _run_dyna(spec, world, settings, progress) -> TrainingResult:
     bounds = np.zeros(dstar.BOUNDS_SIZE)  # see dstar.EXPLORED, ..., dstar.WALKED
     bounds[dstar.SLACK] = dstar.FIRST_SLACK
     bounds[dstar.GROWTH] = dstar.SLACK_GROWTH
+    bounds[dstar.CAP] = np.inf
     counters = np.zeros(4, dtype=np.int64)
+    demo_stats = {}
+    if demos:  # told facts: their moves are known, and no round needs to look past their cost
+        transitions, _ = demo.stacked_transitions(demos)
+        dstar.seed_demonstrations(transitions, width, height, learned, cell_known, cc)
+        cheapest = min(float(cost[list(d.moves)].sum()) for d in demos)
+        bounds[dstar.CAP] = cheapest * (1.0 + 1e-9) + 1e-9  # (a hair over: float sums differ)
+        demo_stats = {"demo_transitions": len(transitions), "demo_model_seeded": True}
 
     def run_sweep():
         expanded, lower = dstar.sweep(
@@ -699,6 +707,7 @@ def _run_dyna(spec, world, settings, progress) -> TrainingResult:
         "sweeps": int(counters[2]),
         "rounds": int(counters[3]),
         "known_blocked_cells": int((cell_known == kernels.BLOCKED).sum()),
+        **demo_stats,
     }
     return _finish(
         spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats

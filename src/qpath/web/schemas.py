@@ -247,7 +247,8 @@ class RunIn(MapIn):
         None,
         description="demonstrations shown to the learner (qpath.learn.demo): paths from the "
         "start to the goal, each step a legal move under the corner rule; the Q learners are "
-        "seeded with their moves, 'dyna' checks them but gains nothing from them",
+        "seeded with their moves, 'dyna' starts with their moves known and explores no further "
+        "than their cost",
     )
 
 

@@ -528,7 +528,7 @@ function updateDemoStatus() {
     text = `Demonstration: ${moves} move${moves === 1 ? "" : "s"}` +
       (demoComplete() ? ", start to goal; it goes with the next training." : " so far; go on to the goal.");
     const learner = currentLearner();
-    if (learner && !learner.q_settings) text += ` ${learner.name} checks it but gains nothing from it (the q learners do).`;
+    if (learner && !learner.q_settings) text += ` ${learner.name} starts with its moves known and explores no further than its cost.`;
   }
   $("demo-status").textContent = text;
 }
