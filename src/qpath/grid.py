@@ -231,6 +231,17 @@ class Grid:
             raise CellError(f"{what} {cell} is on a blocked cell")
         return cell
 
+    def endpoints(self, start=None, goal=None) -> tuple[Cell, Cell]:
+        """``(start, goal)`` as cells: the given ones (cells, node numbers or ``"row,col"``) or
+        else the map's own; :class:`~qpath.errors.CellError` if either is missing or blocked."""
+        start = self.start if start is None else start
+        goal = self.goal if goal is None else goal
+        if start is None:
+            raise CellError("no start: the map has no S and none was given")
+        if goal is None:
+            raise CellError("no goal: the map has no G and none was given")
+        return self.parse_cell(start, what="start"), self.parse_cell(goal, what="goal")
+
     def replace(self, **changes) -> Grid:
         """A copy with some of ``blocked``, ``start``, ``goal`` changed."""
         values = {"blocked": self.blocked, "start": self.start, "goal": self.goal}

@@ -41,16 +41,6 @@ class PathResult:
     metric: Metric
 
 
-def _endpoints(grid: Grid, start: Cell | None, goal: Cell | None) -> tuple[Cell, Cell]:
-    start = grid.start if start is None else start
-    goal = grid.goal if goal is None else goal
-    if start is None:
-        raise CellError("no start: the map has no S and none was given")
-    if goal is None:
-        raise CellError("no goal: the map has no G and none was given")
-    return grid.parse_cell(start, what="start"), grid.parse_cell(goal, what="goal")
-
-
 def _graph(grid: Grid, metric: Metric, corner_cutting: bool) -> csr_matrix:
     """The sparse graph of legal moves (cached on the grid)."""
     key = ("csgraph", metric, bool(corner_cutting))
@@ -83,7 +73,7 @@ def shortest_path(
     Raises :class:`NoPathError` when the goal cannot be reached.
     """
     check_metric(metric)
-    start, goal = _endpoints(grid, start, goal)
+    start, goal = grid.endpoints(start, goal)
     s, t = grid.node(start), grid.node(goal)
     if s == t:
         return PathResult([start], [s], 0.0, metric)
@@ -140,7 +130,7 @@ def astar_path(
     Independent of :func:`shortest_path` (which uses scipy's Dijkstra); both must agree.
     """
     check_metric(metric)
-    start, goal = _endpoints(grid, start, goal)
+    start, goal = grid.endpoints(start, goal)
     trans = grid.transitions(corner_cutting=corner_cutting)
     s, t = grid.node(start), grid.node(goal)
     cost, pred = _astar(

@@ -59,14 +59,7 @@ class World(NamedTuple):
         if not isinstance(grid, Grid):
             raise InputError(f"grid must be a qpath Grid, got {type(grid).__name__}")
         check_metric(metric)
-        start = grid.start if start is None else start
-        goal = grid.goal if goal is None else goal
-        if start is None:
-            raise CellError("no start: the map has no S and none was given")
-        if goal is None:
-            raise CellError("no goal: the map has no G and none was given")
-        start_cell = grid.parse_cell(start, what="start")
-        goal_cell = grid.parse_cell(goal, what="goal")
+        start_cell, goal_cell = grid.endpoints(start, goal)
         trans = grid.transitions(corner_cutting=bool(corner_cutting))
         return cls(
             shape=grid.shape,

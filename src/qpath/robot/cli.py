@@ -13,7 +13,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli import _formatter
+from ..cli import _endpoints, _formatter
 from ..errors import InputError
 from ..grid import Grid
 
@@ -433,16 +433,6 @@ def _heading(text: str) -> int:
     if value.isdigit() and 0 <= int(value) < 8:
         return int(value)
     raise InputError(f"--heading {text!r}: give N, NE, E, SE, S, SW, W, NW or 0..7")
-
-
-def _endpoints(grid: Grid, args: argparse.Namespace) -> Grid:
-    start = grid.parse_cell(args.start, what="--start") if args.start else grid.start
-    goal = grid.parse_cell(args.goal, what="--goal") if args.goal else grid.goal
-    if start is None:
-        raise InputError("no start: the map has no S; give --start CELL")
-    if goal is None:
-        raise InputError("no goal: the map has no G; give --goal CELL")
-    return grid.replace(start=start, goal=goal)
 
 
 def _cmd_motion(args: argparse.Namespace) -> int:
