@@ -294,6 +294,24 @@ def _mark_path(
     return True
 
 
+@nb.njit(cache=True)
+def sweep_start(
+    start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap, pos, key1,
+    learned, cell_known, limit, counters, bounds,
+):  # fmt: skip
+    """:func:`sweep` for the start with its bookkeeping: the expansions and the sweep counted
+    in ``counters``, the best lower bound of ``V(start)`` kept in ``bounds``; returns the
+    sweep's ``lower``. (One call per sweep: its cost is nothing beside the sweep's.)"""
+    expanded, lower = sweep(
+        start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap, pos,
+        key1, learned, cell_known, limit,
+    )  # fmt: skip
+    counters[0] += expanded
+    counters[2] += 1
+    bounds[LOWER] = max(bounds[LOWER], lower)
+    return lower
+
+
 @nb.njit(cache=True, inline="always")
 def _record(s, a, s2, out, width, height, learned, cell_known, corner_cutting):
     """:func:`~qpath.learn.kernels.observe`, inlined into the step loop (same model update)."""
@@ -569,13 +587,11 @@ def dyna_chunk(
                         if state[TOUCHED] == 1 or not deferred:
                             # the values, as far as they can prove the path: up to the bound
                             limit = bound if deferred else np.inf
-                            expanded, lower = sweep(
+                            lower = sweep_start(
                                 start, goal, width, height, move_cost, octile, corner_cutting,
                                 g, tentative, heap, pos, key1, learned, cell_known, limit,
+                                counters, bounds,
                             )  # fmt: skip
-                            counters[0] += expanded
-                            counters[2] += 1
-                            bounds[LOWER] = max(bounds[LOWER], lower)
                             state[FRESH] = 1 if g[start] < np.inf or lower == np.inf else 0
                         phase = DECIDE
                         continue
@@ -635,13 +651,10 @@ def dyna_chunk(
                 continue
             # not what the model said: new values; back to the start, or lost
             counters[1] += 1
-            expanded, lower = sweep(
+            sweep_start(
                 start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap,
-                pos, key1, learned, cell_known, np.inf,
+                pos, key1, learned, cell_known, np.inf, counters, bounds,
             )  # fmt: skip
-            counters[0] += expanded
-            counters[2] += 1
-            bounds[LOWER] = max(bounds[LOWER], lower)
             state[FRESH] = 1
             if phase == WALK and s2 == robot:
                 phase = RETURN
@@ -655,13 +668,10 @@ def dyna_chunk(
         if status == UNREACHABLE:
             break
         if state[FRESH] != 1:
-            expanded, lower = sweep(
+            sweep_start(
                 start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap,
-                pos, key1, learned, cell_known, np.inf,
+                pos, key1, learned, cell_known, np.inf, counters, bounds,
             )  # fmt: skip
-            counters[0] += expanded
-            counters[2] += 1
-            bounds[LOWER] = max(bounds[LOWER], lower)
             state[FRESH] = 1
         if not g[start] < np.inf:
             status = UNREACHABLE

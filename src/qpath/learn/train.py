@@ -653,13 +653,10 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
         demo_stats = {"demo_transitions": len(transitions), "demo_model_seeded": True}
 
     def run_sweep():
-        expanded, lower = dstar.sweep(
+        dstar.sweep_start(
             world.start, world.goal, width, height, cost, octile, cc, g, tentative, heap, pos,
-            key1, learned, cell_known, np.inf,
+            key1, learned, cell_known, np.inf, counters, bounds,
         )  # fmt: skip
-        counters[0] += expanded
-        counters[2] += 1
-        bounds[dstar.LOWER] = max(bounds[dstar.LOWER], lower)
         state[dstar.FRESH] = 1
 
     run_sweep()
