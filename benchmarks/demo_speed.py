@@ -23,7 +23,7 @@ from pathlib import Path
 from qpath import Grid, shortest_path
 from qpath.learn import train
 from qpath.learn.demo import example_demos, shortcut_cost
-from qpath.mapio import load_scenarios, read_map
+from qpath.maps import load_scenarios, read_map
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT.parent / "shared" / "benchmarks" / "movingai"

@@ -29,7 +29,7 @@ import numpy as np
 
 from qpath.bench import matches_scen, sample_indices
 from qpath.learn import train
-from qpath.mapio import load_scenarios, random_map
+from qpath.maps import load_scenarios, random_map
 from qpath.plan import shortest_path
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -36,7 +36,7 @@ CONFIGS = [
 MEASURE = """
 import json, sys
 from qpath.learn import train
-from qpath.mapio import random_map
+from qpath.maps import random_map
 side, learner, init, exploration, steps, seed = json.loads(sys.argv[1])
 grid = random_map(side, side, density=0.2, seed=0)
 blocked = grid.blocked.copy()

@@ -22,7 +22,7 @@ import numpy as np
 
 from qpath import Grid, shortest_path
 from qpath.learn import DEFAULT_LEARNER, LEARNERS, train
-from qpath.mapio import load_scenarios, random_map, read_map
+from qpath.maps import load_scenarios, random_map, read_map
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT.parent / "shared" / "benchmarks" / "movingai"

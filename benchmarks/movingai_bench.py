@@ -29,7 +29,7 @@ import numpy as np
 
 from qpath.bench import matches_scen, run_bench
 from qpath.learn import DEFAULT_LEARNER, LEARNERS
-from qpath.mapio import load_scenarios
+from qpath.maps import load_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT.parent / "shared" / "benchmarks" / "movingai"

@@ -29,8 +29,8 @@ VARIANTS = ("paper", "sensors")
 
 def _robot(argv: list[str]) -> dict:
     """Run ``qpath robot ARGV --json`` in-process and return its JSON."""
+    from qpath.cli.robot import add_robot_parser
     from qpath.errors import QpathError
-    from qpath.robot.cli import add_robot_parser
 
     parser = argparse.ArgumentParser(prog="qpath")
     add_robot_parser(parser.add_subparsers(dest="command"))

@@ -21,7 +21,7 @@ from qpath.bench import (
     scenario_seed,
     summarize,
 )
-from qpath.mapio import load_scenarios
+from qpath.maps import load_scenarios
 from qpath.plan import path_cost
 
 from .conftest import movingai_file

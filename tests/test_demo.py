@@ -31,7 +31,7 @@ OPTIMAL10 = [30, 20, 11, 12, 13, 24, 35, 36, 37, 38, 39]
 
 
 def paper_10x10() -> Grid:
-    from qpath.mapio import read_map
+    from qpath.maps import read_map
 
     return read_map(PAPER10)
 

@@ -23,7 +23,7 @@ from qpath.learn.demo import (
     example_demos,
     shortcut_cost,
 )
-from qpath.mapio import random_map
+from qpath.maps import random_map
 from qpath.plan import shortest_path
 
 from .conftest import SMALL_MAPS, movingai_file
@@ -103,7 +103,7 @@ def test_learner_with_a_demonstration_reaches_optimal_on_paper_maps(config, map_
 
 @pytest.mark.parametrize("map_name", SMALL_MAPS)
 def test_learners_with_demonstrations_reach_optimal_on_movingai_scenarios(map_name):
-    from qpath.mapio import load_scenarios
+    from qpath.maps import load_scenarios
 
     grid, scenarios = load_scenarios(movingai_file(f"{map_name}.map.scen"))
     step = max(1, len(scenarios) // SAMPLE)

@@ -10,7 +10,7 @@ from scipy import ndimage
 
 from qpath.errors import CellError, InputError
 from qpath.grid import MOVED, Grid
-from qpath.mapio import MAP_KINDS, MAX_SIDE, generate, maze_map, parse_size, random_map, rooms_map
+from qpath.maps import MAP_KINDS, MAX_SIDE, generate, maze_map, parse_size, random_map, rooms_map
 
 
 def reachable(grid: Grid, start, goal) -> bool:

@@ -14,7 +14,7 @@ import pytest
 
 from qpath.grid import MOVED
 from qpath.learn import World, kernels, train, train_world
-from qpath.mapio import random_map
+from qpath.maps import random_map
 
 PARAMS = list(inspect.signature(kernels.q_chunk.py_func).parameters)
 

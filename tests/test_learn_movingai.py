@@ -16,7 +16,7 @@ SAMPLE = 10
 
 @pytest.mark.parametrize("map_name", SMALL_MAPS)
 def test_best_learner_reaches_optimal_cost_on_movingai_scenarios(map_name):
-    from qpath.mapio import load_scenarios
+    from qpath.maps import load_scenarios
 
     grid, scenarios = load_scenarios(movingai_file(f"{map_name}.map.scen"))
     step = max(1, len(scenarios) // SAMPLE)

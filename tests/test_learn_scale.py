@@ -14,7 +14,7 @@ import pytest
 
 from qpath.grid import Grid
 from qpath.learn import DEFAULT_LEARNER, greedy_path, train
-from qpath.mapio import load_scenarios, random_map
+from qpath.maps import load_scenarios, random_map
 from qpath.plan import shortest_path
 
 from .conftest import movingai_file

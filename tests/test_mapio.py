@@ -12,10 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from qpath import _atomic, mapio
+from qpath import _atomic, maps
 from qpath.errors import CellError, InputError, MapFormatError
 from qpath.grid import Grid
-from qpath.mapio import (
+from qpath.maps import (
     MAX_SIDE,
     Scenario,
     format_ascii,
@@ -439,7 +439,7 @@ def _make_bad_file(tmp_path: Path, kind: str) -> Path:
 def test_read_map_bad_files_give_one_line_errors_naming_the_file(
     tmp_path, monkeypatch, kind, reason
 ):
-    monkeypatch.setattr(mapio, "MAX_FILE_BYTES", 1000)
+    monkeypatch.setattr(maps, "MAX_FILE_BYTES", 1000)
     path = _make_bad_file(tmp_path, kind)
     for reader in (read_map, read_ascii):
         error = raises_format_error(reader, path)

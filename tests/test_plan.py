@@ -13,7 +13,7 @@ from hypothesis.extra.numpy import arrays
 from qpath import Grid, NoPathError, astar_path, cost_to_goal, path_cost, shortest_path
 from qpath.bench import matches_scen
 from qpath.grid import HIT_OBSTACLE, HIT_WALL
-from qpath.mapio import load_scenarios
+from qpath.maps import load_scenarios
 
 from .conftest import LARGE_MAPS, SMALL_MAPS, movingai_file
 
@@ -103,7 +103,7 @@ def test_corner_rule_forbids_diagonal_past_an_obstacle():
 
 
 def test_referee_on_paper_examples(tmp_path):
-    from qpath.mapio import read_map
+    from qpath.maps import read_map
 
     from .conftest import EXAMPLES
 

@@ -12,7 +12,7 @@ import pytest
 from qpath.errors import PolicyError
 from qpath.grid import Grid
 from qpath.learn import train
-from qpath.policy import FORMAT_VERSION, load_policy, save_policy
+from qpath.learn.policy import FORMAT_VERSION, load_policy, save_policy
 
 
 @pytest.fixture

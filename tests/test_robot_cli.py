@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from qpath.cli.robot import add_robot_parser
 from qpath.errors import InputError, NoPathError, PolicyError
-from qpath.robot.cli import add_robot_parser
 from qpath.robot.evaluate import eval_maps, evaluate, map_seed, summarise
 from qpath.robot.table import read_table
 from qpath.robot.train import QUICK_CURRICULUM, train_table
@@ -205,8 +205,8 @@ def test_motion_of_a_robot_table_run(capsys, tables):
 
 def test_motion_of_a_saved_policy(capsys, tmp_path):
     from qpath.learn import train
-    from qpath.mapio import read_map
-    from qpath.policy import save_policy
+    from qpath.learn.policy import save_policy
+    from qpath.maps import read_map
 
     grid = read_map(PAPER8)
     path = tmp_path / "p.npz"

@@ -10,7 +10,7 @@ import pytest
 
 from qpath.errors import InputError
 from qpath.grid import HIT_OBSTACLE, HIT_WALL, MOVE_DELTAS, MOVED, Grid
-from qpath.mapio import random_map
+from qpath.maps import random_map
 from qpath.robot import kernels
 from qpath.robot.actions import (
     Action,

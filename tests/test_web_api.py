@@ -25,7 +25,7 @@ with warnings.catch_warnings():  # starlette's note on its httpx transport is no
 
 from qpath.errors import InputError
 from qpath.learn import read_demo
-from qpath.mapio import format_ascii, generate, read_map
+from qpath.maps import format_ascii, generate, read_map
 from qpath.plan import shortest_path
 from qpath.web.app import create_app
 from qpath.web.store import Store
@@ -595,7 +595,7 @@ def test_fuzzing_the_openapi_schema_finds_no_server_error(live_server):
     ids=["port-word", "port-range", "db-folder-missing", "concurrency", "time-limit", "host"],
 )
 def test_serve_bad_input_is_a_one_line_error(argv, words, capsys, tmp_path):
-    from qpath.web.cli import main
+    from qpath.cli.serve import main
 
     extra = [] if "--db" in argv else ["--db", str(tmp_path / "x.db")]
     assert main([*argv, *extra]) == 2
@@ -604,7 +604,7 @@ def test_serve_bad_input_is_a_one_line_error(argv, words, capsys, tmp_path):
 
 
 def test_serve_refuses_a_database_that_is_a_folder_or_a_taken_port(capsys, tmp_path):
-    from qpath.web.cli import main
+    from qpath.cli.serve import main
 
     assert main(["--db", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err

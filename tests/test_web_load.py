@@ -1,6 +1,6 @@
 """Load on loopback: 50 clients post trainings at once; every one is answered, nothing is lost.
 
-The server runs as its own process (``python -m qpath.web.cli``) so that it can be killed hard
+The server runs as its own process (``python -m qpath.cli.serve``) so that it can be killed hard
 (SIGKILL, no shutdown) and started again on the same database.
 """
 
@@ -20,7 +20,7 @@ pytest.importorskip("fastapi")
 pytest.importorskip("uvicorn")
 httpx = pytest.importorskip("httpx")
 
-from qpath.mapio import generate  # noqa: E402
+from qpath.maps import generate  # noqa: E402
 from qpath.plan import shortest_path  # noqa: E402
 
 from .conftest import free_port  # noqa: E402
@@ -30,7 +30,7 @@ FINAL = {"done", "failed", "cancelled"}
 
 
 class ServerProcess:
-    """``python -m qpath.web.cli`` on a free loopback port."""
+    """``python -m qpath.cli.serve`` on a free loopback port."""
 
     def __init__(self, db: Path, *extra: str) -> None:
         self.port = free_port()
@@ -38,7 +38,7 @@ class ServerProcess:
         self.log = db.with_suffix(f".{self.port}.log")
         with self.log.open("wb") as log:
             self.process = subprocess.Popen(
-                [sys.executable, "-m", "qpath.web.cli", "--host", "127.0.0.1",
+                [sys.executable, "-m", "qpath.cli.serve", "--host", "127.0.0.1",
                  "--port", str(self.port), "--db", str(db), *extra],
                 stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
             )  # fmt: skip

@@ -184,9 +184,9 @@ class Grid:
     def from_rows(cls, rows: list[str]) -> Grid:
         """Build from ASCII rows (``.`` free, ``#``/``@`` blocked, ``S`` start, ``G`` goal).
 
-        For reading files with error positions use :func:`qpath.mapio.read_ascii`.
+        For reading files with error positions use :func:`qpath.maps.read_ascii`.
         """
-        from .mapio import parse_ascii
+        from .maps import parse_ascii
 
         return parse_ascii("\n".join(rows))
 

@@ -75,7 +75,7 @@ demonstration's moves tell it little it does not already assume; what it gains i
 path: its model starts with the demonstrated transitions (their cells known free, their moves
 known, so it need not try them), and no exploration round looks past the cheapest
 demonstration's cost, since the region within it already holds that path
-(:func:`~qpath.learn.dstar.seed_demonstrations`, ``bounds[CAP]``; ``stats['demo_model_seeded']``
+(:func:`~qpath.learn.dyna.seed_demonstrations`, ``bounds[CAP]``; ``stats['demo_model_seeded']``
 is ``True``). Its proof is unchanged: the path it walks must cost what its model's value of the
 start says, so a poor demonstration only caps the search higher.
 
@@ -409,7 +409,7 @@ def read_demo(
     path: str | Path, grid: Grid, *, start=None, goal=None, corner_cutting: bool = False
 ) -> Demonstration:
     """:func:`parse_demo` on the file at ``path`` (a missing or binary file is a clear error)."""
-    from ..mapio import _read_text  # the project's one file reader, with its messages
+    from ..maps import _read_text  # the project's one file reader, with its messages
 
     _check_grid(grid)
     text = _read_text(Path(path), what="demonstration")

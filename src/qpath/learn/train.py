@@ -52,7 +52,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..grid import Grid
-from . import demo, dstar, kernels
+from . import demo, dyna, kernels
 from .explore import EXPLORATION_CODE, Schedule, new_rng
 from .result import TrainingResult, TrainingSnapshot, greedy_path
 from .world import World, free_space_distance
@@ -620,7 +620,7 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
     octile = world.metric == "octile"
     cc = world.corner_cutting
-    learned = np.full((cells, 8), dstar.UNTRIED, dtype=np.int8)  # what each move did
+    learned = np.full((cells, 8), dyna.UNTRIED, dtype=np.int8)  # what each move did
     cell_known = np.zeros(cells, dtype=np.int8)  # kernels.UNKNOWN / FREE / BLOCKED
     queried = np.zeros((cells, 8), dtype=np.bool_)
     g = np.empty(cells)
@@ -631,33 +631,33 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     seen = np.zeros(cells, dtype=np.int64)
     stamp = np.zeros(1, dtype=np.int64)
     path_move = np.zeros(cells, dtype=np.int8)
-    through = dstar.through_bounds(world.start, world.goal, width, height, octile)
+    through = dyna.through_bounds(world.start, world.goal, width, height, octile)
     visit = np.zeros(cells, dtype=np.int32)
     stack = np.empty(cells + 1, dtype=np.int32)
     stack_move = np.empty(cells + 1, dtype=np.int8)
     stack_next = np.empty(cells + 1, dtype=np.int8)
     stack_flag = np.empty(cells + 1, dtype=np.int8)
     done = np.zeros(cells, dtype=np.int8)  # 1: explored for good (nothing deferred below it)
-    state = np.zeros(dstar.STATE_SIZE, dtype=np.int64)  # see dstar.ROUND, ..., dstar.ACTIVE
-    bounds = np.zeros(dstar.BOUNDS_SIZE)  # see dstar.EXPLORED, ..., dstar.WALKED
-    bounds[dstar.SLACK] = dstar.FIRST_SLACK
-    bounds[dstar.GROWTH] = dstar.SLACK_GROWTH
-    bounds[dstar.CAP] = np.inf
+    state = np.zeros(dyna.STATE_SIZE, dtype=np.int64)  # see dyna.ROUND, ..., dyna.ACTIVE
+    bounds = np.zeros(dyna.BOUNDS_SIZE)  # see dyna.EXPLORED, ..., dyna.WALKED
+    bounds[dyna.SLACK] = dyna.FIRST_SLACK
+    bounds[dyna.GROWTH] = dyna.SLACK_GROWTH
+    bounds[dyna.CAP] = np.inf
     counters = np.zeros(4, dtype=np.int64)
     demo_stats = {}
     if demos:  # told facts: their moves are known, and no round needs to look past their cost
         transitions, _ = demo.stacked_transitions(demos)
-        dstar.seed_demonstrations(transitions, width, height, learned, cell_known, cc)
+        dyna.seed_demonstrations(transitions, width, height, learned, cell_known, cc)
         cheapest = min(float(cost[list(d.moves)].sum()) for d in demos)
-        bounds[dstar.CAP] = cheapest * (1.0 + 1e-9) + 1e-9  # (a hair over: float sums differ)
+        bounds[dyna.CAP] = cheapest * (1.0 + 1e-9) + 1e-9  # (a hair over: float sums differ)
         demo_stats = {"demo_transitions": len(transitions), "demo_model_seeded": True}
 
     def run_sweep():
-        dstar.sweep_start(
+        dyna.sweep_start(
             world.start, world.goal, width, height, cost, octile, cc, g, tentative, heap, pos,
             key1, learned, cell_known, np.inf, counters, bounds,
         )  # fmt: skip
-        state[dstar.FRESH] = 1
+        state[dyna.FRESH] = 1
 
     run_sweep()
     init_seconds = time.perf_counter() - t0
@@ -669,7 +669,7 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
 
     def run_chunk(n, budget, returns, lengths, hits):
         tc = time.perf_counter()
-        result = dstar.dyna_chunk(
+        result = dyna.dyna_chunk(
             world.next_node, world.outcome, queried, width, height, world.start, world.goal,
             cost, octile, cc, g, tentative, heap, pos, key1, learned, cell_known, seen, stamp,
             path_move, through, visit, stack, stack_move, stack_next, stack_flag, done, state,
@@ -685,18 +685,18 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
         return result
 
     history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress)
-    if state[dstar.ACTIVE] == 1:  # stopped inside an episode: it counts, cut short
-        state[dstar.ACTIVE] = 0
+    if state[dyna.ACTIVE] == 1:  # stopped inside an episode: it counts, cut short
+        state[dyna.ACTIVE] = 0
         history.add(
-            np.array([-bounds[dstar.WALKED]]), np.array([state[dstar.LENGTH]]),
-            np.array([state[dstar.HITS]]), seconds, seconds,
+            np.array([-bounds[dyna.WALKED]]), np.array([state[dyna.LENGTH]]),
+            np.array([state[dyna.HITS]]), seconds, seconds,
         )  # fmt: skip
         episodes += 1
     history.seconds = [part + init_seconds for part in history.seconds]
     t1 = time.perf_counter()
-    if state[dstar.FRESH] != 1:  # stopped at a limit: values for the start
+    if state[dyna.FRESH] != 1:  # stopped at a limit: values for the start
         run_sweep()
-    q = dstar.dyna_q_table(width, height, world.goal, octile, cost, g, learned, cell_known, cc)
+    q = dyna.dyna_q_table(width, height, world.goal, octile, cost, g, learned, cell_known, cc)
     seconds += init_seconds + (time.perf_counter() - t1)
     stats = {
         "expansions": int(counters[0]),

@@ -8,7 +8,7 @@
 * :mod:`~qpath.robot.table` - the <= 2 KB binary table file;
 * :mod:`~qpath.robot.export` - C (8051) and JSON export, host and ``sdcc``/``s51`` builds;
 * :mod:`~qpath.robot.motion` - stepper commands, step counts and trapezoid timing;
-* :mod:`~qpath.robot.cli` - the ``qpath robot`` sub-commands.
+* :mod:`~qpath.cli.robot` - the ``qpath robot`` sub-commands.
 """
 
 from .actions import Action, Bearing, action_table, action_table_json, apply_action, bearing4

@@ -10,7 +10,7 @@ the robot reaches the goal or has taken ``20 x (rows + cols)`` actions (a failur
   (:func:`qpath.plan.shortest_path`, octile, same corner rule);
 * ``collisions``: wall plus obstacle hits over all runs (also per map and split by kind).
 
-Generated evaluation maps (:func:`eval_maps`) are :func:`qpath.mapio.random_map` maps (start top
+Generated evaluation maps (:func:`eval_maps`) are :func:`qpath.maps.random_map` maps (start top
 left, goal bottom right, a path guaranteed) from a seed stream of their own, never one that
 training or calibration uses (:func:`map_seed`).
 """
@@ -53,7 +53,7 @@ def run_seed(seed: int, index: int) -> int:
 
 def eval_maps(height: int, width: int, *, density: float, count: int, seed: int) -> list[Grid]:
     """``count`` unseen random maps (start top left, goal bottom right, always solvable)."""
-    from ..mapio import random_map
+    from ..maps import random_map
 
     if count < 1:
         raise InputError(f"--count must be at least 1, got {count}")

@@ -145,7 +145,7 @@ class TrainResult:
 
 
 def _stage_maps(stage: Stage, seed: int, stage_index: int, corner_cutting: bool):
-    from ..mapio import random_map
+    from ..maps import random_map
 
     grids = [
         random_map(
@@ -351,7 +351,7 @@ def train_table(
 
 
 def _calibrate(values, variant, seed, config) -> tuple[RuntimePolicy, list[dict]]:
-    from ..mapio import random_map
+    from ..maps import random_map
     from ..plan import shortest_path
 
     size, density = config.calibrate_size, config.calibrate_density

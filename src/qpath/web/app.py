@@ -404,7 +404,7 @@ def create_app(
     @app.post("/api/maps/generate", tags=["maps"], response_model=s.MapData)
     def generate_map(body: s.GenerateIn) -> dict[str, Any]:
         """Generate a random, maze or rooms map (not saved)."""
-        from ..mapio import generate
+        from ..maps import generate
 
         for name in ("height", "width"):
             if getattr(body, name) > max_side:
@@ -421,7 +421,7 @@ def create_app(
     @app.post("/api/maps/parse", tags=["maps"], response_model=s.MapData)
     def parse_map(body: s.ParseIn) -> dict[str, Any]:
         """Read the content of an ASCII or Moving AI ``.map`` file (not saved)."""
-        from ..mapio import parse_ascii, parse_movingai
+        from ..maps import parse_ascii, parse_movingai
 
         text = body.text
         fmt = body.format
@@ -632,7 +632,7 @@ def create_app(
 
     @app.get("/api/runs/{run_id}/policy.npz", tags=["downloads"])
     def download_policy(run_id: RunId) -> Response:
-        """The learned policy (``qpath.policy.load_policy`` reads it)."""
+        """The learned policy (``qpath.learn.policy.load_policy`` reads it)."""
         blob = _run_blob(run_id, "policy")
         return _attachment(blob, "application/octet-stream", f"run-{run_id}-policy.npz")
 
@@ -779,7 +779,7 @@ def _attachment(data: bytes, media_type: str, filename: str) -> Response:
 
 
 def _map_file(grid: Grid, fmt: str, stem: str) -> Response:
-    from ..mapio import format_ascii, format_json, format_movingai
+    from ..maps import format_ascii, format_json, format_movingai
 
     if fmt == "movingai":
         return _attachment(format_movingai(grid).encode(), "text/plain", f"{stem}.map")

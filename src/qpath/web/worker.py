@@ -280,9 +280,9 @@ def _pack_result(grid, result, optimal) -> tuple[dict[str, Any], dict[str, bytes
 
 
 def _policy_bytes(result, grid) -> bytes | None:
-    """The policy ``.npz`` as bytes (written by :func:`qpath.policy.save_policy`)."""
+    """The policy ``.npz`` as bytes (written by :func:`qpath.learn.policy.save_policy`)."""
     try:
-        from ..policy import save_policy
+        from ..learn.policy import save_policy
     except ImportError:  # pragma: no cover - the policy module is part of the core
         return None
     with tempfile.TemporaryDirectory(prefix="qpath-policy-") as folder:

@@ -117,7 +117,7 @@ def serve(args: argparse.Namespace) -> int:
     try:
         import uvicorn
 
-        from .app import DEFAULT_MAX_SIDE, DEFAULT_RUN_TIME_LIMIT, create_app
+        from ..web.app import DEFAULT_MAX_SIDE, DEFAULT_RUN_TIME_LIMIT, create_app
     except ImportError as exc:
         raise InputError(
             f"qpath serve needs the web extra ({exc.name or exc} is missing): "
@@ -152,8 +152,8 @@ def serve(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m qpath.web.cli [options]``: ``qpath serve`` without the rest of the CLI."""
-    parser = argparse.ArgumentParser(prog="python -m qpath.web.cli")
+    """``python -m qpath.cli.serve [options]``: ``qpath serve`` without the rest of the CLI."""
+    parser = argparse.ArgumentParser(prog="python -m qpath.cli.serve")
     sub = parser.add_subparsers(dest="command", required=True)
     add_serve_parser(sub)
     args = parser.parse_args(["serve", *(sys.argv[1:] if argv is None else argv)])

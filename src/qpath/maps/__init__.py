@@ -40,9 +40,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ._atomic import atomic_write_text
-from .errors import CellError, InputError, MapFormatError
-from .grid import Cell, Grid, parse_cell
+from .._atomic import atomic_write_text
+from ..errors import CellError, InputError, MapFormatError
+from ..grid import Cell, Grid, parse_cell
 
 __all__ = [
     "MAP_KINDS",

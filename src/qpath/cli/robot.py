@@ -13,9 +13,9 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli import _endpoints, _formatter
 from ..errors import InputError
 from ..grid import Grid
+from . import _endpoints, _formatter
 
 __all__ = ["add_robot_parser"]
 
@@ -74,8 +74,8 @@ example:
 
 def add_robot_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``robot`` command (train / eval / export / motion / actions) to ``subparsers``."""
-    from .motion import DEFAULT_MOTOR
-    from .variants import VARIANTS
+    from ..robot.motion import DEFAULT_MOTOR
+    from ..robot.variants import VARIANTS
 
     robot = subparsers.add_parser(
         "robot",
@@ -190,7 +190,7 @@ def _add_runtime_option(p: argparse.ArgumentParser) -> None:
 
 
 def _add_motion_options(p: argparse.ArgumentParser) -> None:
-    from .motion import MotionConfig
+    from ..robot.motion import MotionConfig
 
     d = MotionConfig()
     g = p.add_argument_group("robot geometry and motors (defaults: 28BYJ-48 class stepper)")
@@ -209,7 +209,7 @@ def _add_motion_options(p: argparse.ArgumentParser) -> None:
 
 
 def _motion_config(args: argparse.Namespace):
-    from .motion import MotionConfig
+    from ..robot.motion import MotionConfig
 
     return MotionConfig(
         cell_size=args.cell_size,
@@ -222,7 +222,7 @@ def _motion_config(args: argparse.Namespace):
 
 
 def _runtime(text: str | None, table):
-    from .policy import RuntimePolicy
+    from ..robot.policy import RuntimePolicy
 
     if text is None:
         return table.policy
@@ -267,8 +267,8 @@ def _finite(x: float) -> float | None:
 def _cmd_train(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from .table import write_table
-    from .train import DEFAULT_CURRICULUM, QUICK_CURRICULUM, default_config, train_table
+    from ..robot.table import write_table
+    from ..robot.train import DEFAULT_CURRICULUM, QUICK_CURRICULUM, default_config, train_table
 
     config = default_config(args.variant)
     if args.int16:
@@ -328,9 +328,9 @@ def _check_writable(path: str) -> None:
 
 # --- eval ----------------------------------------------------------------------------------------
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from ..mapio import parse_size, read_map
-    from .evaluate import eval_maps, evaluate, summarise
-    from .table import read_table
+    from ..maps import parse_size, read_map
+    from ..robot.evaluate import eval_maps, evaluate, summarise
+    from ..robot.table import read_table
 
     table = read_table(args.table)
     runtime = _runtime(args.runtime, table)
@@ -403,8 +403,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 # --- export --------------------------------------------------------------------------------------
 def _cmd_export(args: argparse.Namespace) -> int:
-    from .export import export_c, export_json
-    from .table import read_table, write_table
+    from ..robot.export import export_c, export_json
+    from ..robot.table import read_table, write_table
 
     table = read_table(args.table)
     if args.runtime is not None:
@@ -425,7 +425,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 # --- motion --------------------------------------------------------------------------------------
 def _heading(text: str) -> int:
-    from .actions import HEADING_NAMES
+    from ..robot.actions import HEADING_NAMES
 
     value = str(text).strip().upper()
     if value in HEADING_NAMES:
@@ -436,9 +436,9 @@ def _heading(text: str) -> int:
 
 
 def _cmd_motion(args: argparse.Namespace) -> int:
-    from ..mapio import read_map
+    from ..maps import read_map
     from ..plan import shortest_path
-    from .motion import plan_moves, plan_path
+    from ..robot.motion import plan_moves, plan_path
 
     config = _motion_config(args)
     heading = _heading(args.heading)
@@ -491,7 +491,7 @@ def _cmd_motion(args: argparse.Namespace) -> int:
 
 def _policy_path(path: str, grid: Grid):
     """The greedy path of a ``qpath solve --save`` policy file on its map."""
-    from ..policy import load_policy
+    from ..learn.policy import load_policy
 
     policy = load_policy(path, grid=grid)
     result = policy.greedy_path(grid)
@@ -503,10 +503,10 @@ def _policy_path(path: str, grid: Grid):
 def _table_run(args: argparse.Namespace, grid: Grid, heading: int):
     import numpy as np
 
-    from . import kernels
-    from .actions import ACTION_DRIVE, ACTION_TURN
-    from .evaluate import STEP_FACTOR
-    from .table import read_table
+    from ..robot import kernels
+    from ..robot.actions import ACTION_DRIVE, ACTION_TURN
+    from ..robot.evaluate import STEP_FACTOR
+    from ..robot.table import read_table
 
     table = read_table(args.table)
     variant = table.variant
@@ -542,7 +542,7 @@ def _table_run(args: argparse.Namespace, grid: Grid, heading: int):
 
 # --- actions -------------------------------------------------------------------------------------
 def _cmd_actions(args: argparse.Namespace) -> int:
-    from .actions import action_table_json
+    from ..robot.actions import action_table_json
 
     data = action_table_json()
     if args.json:

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ._atomic import atomic_write_bytes
-from .errors import CellError, PolicyError
-from .grid import METRICS, Cell, Grid
+from .._atomic import atomic_write_bytes
+from ..errors import CellError, PolicyError
+from ..grid import METRICS, Cell, Grid
 
 __all__ = ["FORMAT_VERSION", "Policy", "load_policy", "save_policy"]
 
@@ -78,7 +78,7 @@ class Policy:
 
     def greedy_path(self, grid: Grid, *, max_len: int | None = None):
         """The greedy path of this policy on ``grid`` (which must be its map)."""
-        from .learn import greedy_path
+        from .result import greedy_path
 
         self.check_grid(grid)
         return greedy_path(

@@ -14,7 +14,7 @@ import time
 from collections.abc import Sequence
 from typing import TextIO
 
-from .cli import _formatter
+from . import _formatter
 
 __all__ = ["add_bench_parser", "format_summary", "main"]
 
@@ -37,7 +37,7 @@ Exit code 0 when every row is optimal, 1 otherwise."""
 
 def _learner_names() -> str:
     try:
-        from .learn import DEFAULT_LEARNER, LEARNERS
+        from ..learn import DEFAULT_LEARNER, LEARNERS
     except ImportError:  # pragma: no cover - learners always ship with qpath
         return "referee"
     return ", ".join(["referee", *LEARNERS]) + f"; default: {DEFAULT_LEARNER}"
@@ -45,7 +45,7 @@ def _learner_names() -> str:
 
 def add_bench_parser(subparsers) -> argparse.ArgumentParser:
     """Add ``bench`` to ``subparsers`` (of ``qpath``'s parser); returns the new parser."""
-    from .bench import BACKENDS, DEFAULT_TIME_LIMIT
+    from ..bench import BACKENDS, DEFAULT_TIME_LIMIT
 
     p = subparsers.add_parser(
         "bench",
@@ -107,7 +107,7 @@ class _SolverNames(argparse.Action):
 
 def run_bench_command(args: argparse.Namespace) -> int:
     """The handler of ``qpath bench``."""
-    from .bench import run_bench
+    from ..bench import run_bench
 
     scen = [*args.scen, *args.scen_after_solver]
     if not scen:
@@ -246,8 +246,8 @@ def _clock(seconds: float) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m qpath.bench_cli ARGS``: the same as ``qpath bench ARGS``."""
-    from .cli import main as qpath_main
+    """``python -m qpath.cli.bench ARGS``: the same as ``qpath bench ARGS``."""
+    from . import main as qpath_main
 
     return qpath_main(["bench", *(sys.argv[1:] if argv is None else argv)])
 

@@ -11,9 +11,9 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from . import __version__
-from .errors import InputError, NoPathError, QpathError
-from .grid import METRICS, Cell, Grid
+from .. import __version__
+from ..errors import InputError, NoPathError, QpathError
+from ..grid import METRICS, Cell, Grid
 
 PROG = "qpath"
 
@@ -98,7 +98,7 @@ def _add_common_map_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_learner_options(p: argparse.ArgumentParser) -> None:
-    from .learn import DEFAULT_LEARNER, LEARNERS
+    from ..learn import DEFAULT_LEARNER, LEARNERS
 
     g = p.add_argument_group("learner")
     g.add_argument(
@@ -200,9 +200,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FILE", help="write here (.txt, .map, .json)")
     p.set_defaults(run=_cmd_gen)
 
-    from .bench_cli import add_bench_parser
-    from .robot.cli import add_robot_parser
-    from .web.cli import add_serve_parser
+    from .bench import add_bench_parser
+    from .robot import add_robot_parser
+    from .serve import add_serve_parser
 
     add_bench_parser(sub)
     add_robot_parser(sub)
@@ -214,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _load(path: str) -> Grid:
-    from .mapio import read_map
+    from ..maps import read_map
 
     return read_map(path)
 
@@ -246,8 +246,8 @@ def _print_json(obj: object) -> None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from .mapio import format_ascii
-    from .plan import shortest_path
+    from ..maps import format_ascii
+    from ..plan import shortest_path
 
     if args.map.endswith(".scen"):
         return _plan_scenarios(args)
@@ -280,9 +280,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _plan_scenarios(args: argparse.Namespace) -> int:
     """``qpath plan FILE.scen``: referee against the scenario file's optimal lengths."""
-    from .bench import matches_scen
-    from .mapio import load_scenarios
-    from .plan import shortest_path
+    from ..bench import matches_scen
+    from ..maps import load_scenarios
+    from ..plan import shortest_path
 
     grid, scenarios = load_scenarios(args.map)
     if args.sample is not None:
@@ -358,9 +358,9 @@ def _training_kwargs(args: argparse.Namespace) -> dict:
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    from .learn import train
-    from .mapio import format_ascii
-    from .plan import shortest_path
+    from ..learn import train
+    from ..maps import format_ascii
+    from ..plan import shortest_path
 
     grid = _endpoints(_load(args.map), args)
     demos = _read_demos(grid, args)
@@ -381,7 +381,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         progress.close()
     is_optimal = result.reached_goal and _same_cost(result.cost, optimal.cost)
     if args.save:
-        from .policy import save_policy
+        from ..learn.policy import save_policy
 
         save_policy(args.save, result, grid)
     if args.plot:
@@ -432,7 +432,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 def _read_demos(grid: Grid, args: argparse.Namespace) -> list:
     """The demonstrations of --demo FILE / --demo-path CELLS, checked on the map (InputError)."""
-    from .learn import demo_from_cells, read_demo
+    from ..learn import demo_from_cells, read_demo
 
     rule = {"corner_cutting": args.corner_cutting}
     demos = [read_demo(path, grid, **rule) for path in args.demo]
@@ -459,7 +459,7 @@ def _duration(seconds: float) -> str:
 
 
 def _write_solve_figures(target: str, grid: Grid, result, optimal_path) -> None:
-    from .plots import plot_map, plot_rewards, save_figure
+    from ..plots import plot_map, plot_rewards, save_figure
 
     path = Path(target)
     save_figure(
@@ -471,9 +471,9 @@ def _write_solve_figures(target: str, grid: Grid, result, optimal_path) -> None:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from .learn import greedy_path
-    from .mapio import format_ascii
-    from .policy import load_policy
+    from ..learn import greedy_path
+    from ..learn.policy import load_policy
+    from ..maps import format_ascii
 
     grid = _load(args.map) if args.map else None
     policy = load_policy(args.policy, grid=grid)
@@ -482,7 +482,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
         policy.q_table, grid, metric=policy.metric, corner_cutting=policy.corner_cutting
     )
     if args.plot:
-        from .plots import plot_map, save_figure
+        from ..plots import plot_map, save_figure
 
         save_figure(plot_map(grid, path=walk.path, q_table=policy.q_table), args.plot)
     if args.json:
@@ -508,7 +508,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_gen(args: argparse.Namespace) -> int:
-    from .mapio import format_ascii, generate, parse_size, write_map
+    from ..maps import format_ascii, generate, parse_size, write_map
 
     height, width = parse_size(args.size)
     extra = {k: v for k, v in (("corridor", args.corridor), ("room", args.room)) if v is not None}

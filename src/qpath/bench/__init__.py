@@ -102,10 +102,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, NoPathError, QpathError
-from .grid import MOVE_DELTAS, MOVED, Cell, Grid
-from .mapio import Scenario, load_scenarios, resolve_scen_map
-from .plan import path_cost, shortest_path
+from ..errors import InputError, NoPathError, QpathError
+from ..grid import MOVE_DELTAS, MOVED, Cell, Grid
+from ..maps import Scenario, load_scenarios, resolve_scen_map
+from ..plan import path_cost, shortest_path
 
 __all__ = [
     "BACKENDS",
@@ -210,14 +210,14 @@ def scenario_seed(seed: int, index: int) -> int:
 
 def available_solvers() -> tuple[str, ...]:
     """``referee`` and the learner names of :data:`qpath.learn.LEARNERS`."""
-    from .learn import LEARNERS
+    from ..learn import LEARNERS
 
     return (REFEREE, *LEARNERS)
 
 
 def default_solver() -> str:
     """The default learner (:data:`qpath.learn.DEFAULT_LEARNER`)."""
-    from .learn import DEFAULT_LEARNER
+    from ..learn import DEFAULT_LEARNER
 
     return DEFAULT_LEARNER
 
@@ -396,7 +396,7 @@ def _run_task(grid: Grid, task: Task) -> dict:
 
 
 def _train(grid: Grid, task: Task):
-    from .learn import train
+    from ..learn import train
 
     return train(
         grid,
@@ -415,7 +415,7 @@ def _warm_up(solver: str) -> None:
     tiny = Grid.empty(5, 5, start=(0, 0), goal=(4, 3))
     shortest_path(tiny)
     if solver != REFEREE:
-        from .learn import train
+        from ..learn import train
 
         train(tiny, learner=solver, seed=0)
     _WARM.add(solver)
