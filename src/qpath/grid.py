@@ -32,6 +32,7 @@ __all__ = [
     "MOVED",
     "MOVE_DELTAS",
     "Cell",
+    "CellLike",
     "Grid",
     "Metric",
     "Move",
@@ -43,6 +44,8 @@ __all__ = [
 ]
 
 Cell = tuple[int, int]
+#: What a user may give for a cell: ``(row, col)``, a node number (``50``) or ``"row,col"``.
+CellLike = Cell | int | str
 Metric = Literal["octile", "steps"]
 METRICS: tuple[Metric, ...] = ("octile", "steps")
 
@@ -120,7 +123,7 @@ class Transitions(NamedTuple):
 _CELL_RE = re.compile(r"^\s*(-?\d+)\s*(?:,\s*(-?\d+)\s*)?$")
 
 
-def parse_cell(text: str | int | Cell, shape: tuple[int, int], *, what: str = "cell") -> Cell:
+def parse_cell(text: CellLike, shape: tuple[int, int], *, what: str = "cell") -> Cell:
     """Read a cell given as a node number (``50``) or ``row,col`` (``6,2``) and check bounds.
 
     >>> parse_cell("50", (8, 8)), parse_cell("6,2", (8, 8))
@@ -224,14 +227,16 @@ class Grid:
         """``True`` if ``cell`` is inside the map and not blocked."""
         return self.in_bounds(cell) and not self.blocked[cell]
 
-    def parse_cell(self, text: str | int | Cell, *, what: str = "cell") -> Cell:
+    def parse_cell(self, text: CellLike, *, what: str = "cell") -> Cell:
         """:func:`parse_cell` for this map, also refusing blocked cells."""
         cell = parse_cell(text, self.shape, what=what)
         if self.blocked[cell]:
             raise CellError(f"{what} {cell} is on a blocked cell")
         return cell
 
-    def endpoints(self, start=None, goal=None) -> tuple[Cell, Cell]:
+    def endpoints(
+        self, start: CellLike | None = None, goal: CellLike | None = None
+    ) -> tuple[Cell, Cell]:
         """``(start, goal)`` as cells: the given ones (cells, node numbers or ``"row,col"``) or
         else the map's own; :class:`~qpath.errors.CellError` if either is missing or blocked."""
         start = self.start if start is None else start

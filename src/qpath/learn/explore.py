@@ -18,15 +18,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numba as nb
 import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["EXPLORATIONS", "Schedule", "new_rng"]
+__all__ = ["EXPLORATIONS", "ExplorationName", "Schedule", "new_rng"]
 
-EXPLORATIONS = ("boltzmann", "epsilon", "greedy")
+ExplorationName = Literal["boltzmann", "epsilon", "greedy"]
+EXPLORATIONS: tuple[ExplorationName, ...] = ("boltzmann", "epsilon", "greedy")
 #: Kernel codes of the exploration rules.
 GREEDY, BOLTZMANN, EPSILON = 0, 1, 2
 EXPLORATION_CODE = {"greedy": GREEDY, "boltzmann": BOLTZMANN, "epsilon": EPSILON}

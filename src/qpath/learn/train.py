@@ -47,19 +47,31 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
 from ..errors import InputError
-from ..grid import Grid
+from ..grid import CellLike, Grid, Metric
 from . import demo, dyna, kernels
-from .explore import EXPLORATION_CODE, Schedule, new_rng
+from .explore import EXPLORATION_CODE, ExplorationName, Schedule, new_rng
 from .result import TrainingResult, TrainingSnapshot, greedy_path
 from .world import World, free_space_distance
 
-__all__ = ["DEFAULT_LEARNER", "INITS", "LEARNERS", "LearnerSpec", "train", "train_world"]
+__all__ = [
+    "DEFAULT_LEARNER",
+    "INITS",
+    "LEARNERS",
+    "InitName",
+    "LearnerName",
+    "LearnerSpec",
+    "train",
+    "train_world",
+]
 
-INITS = ("heuristic", "zero", "random")
+LearnerName = Literal["q", "q-replay", "dyna"]
+InitName = Literal["heuristic", "zero", "random"]
+INITS: tuple[InitName, ...] = ("heuristic", "zero", "random")
 #: ``q-replay`` replays at most the last this many steps of an episode (bounded memory).
 REPLAY_CAPACITY = 1 << 20
 #: Scale of the ``random`` init: uniform in [0, RANDOM_INIT_SCALE) ("small random values").
@@ -125,7 +137,7 @@ LEARNERS: dict[str, LearnerSpec] = {
         defaults={"exploration": "greedy", "max_episodes": 10_000, "max_env_steps": 100_000_000},
     ),
 }
-DEFAULT_LEARNER = "dyna"
+DEFAULT_LEARNER: LearnerName = "dyna"
 
 #: ``progress(episodes, env_steps, seconds)``, or with a fourth parameter, the
 #: :class:`~qpath.learn.TrainingSnapshot` of the training so far.
@@ -135,17 +147,17 @@ ProgressFn = Callable[..., object]
 def train(
     grid: Grid,
     *,
-    learner: str = DEFAULT_LEARNER,
-    metric: str = "octile",
+    learner: LearnerName = DEFAULT_LEARNER,
+    metric: Metric = "octile",
     corner_cutting: bool = False,
-    start=None,
-    goal=None,
-    exploration: str | None = None,
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
+    exploration: ExplorationName | None = None,
     alpha: float | None = None,
     gamma: float | None = None,
     temperature=None,
     epsilon=None,
-    init: str | None = None,
+    init: InitName | None = None,
     hit_penalty: float | None = None,
     seed: int = 0,
     max_episodes: int | None = None,
