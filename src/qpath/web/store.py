@@ -134,7 +134,8 @@ def default_db_path() -> Path:
 def arrays_to_bytes(**arrays: np.ndarray) -> bytes:
     """Numeric arrays as ``.npz`` bytes (compressed, no pickles)."""
     buffer = io.BytesIO()
-    np.savez_compressed(buffer, **{k: np.asarray(v) for k, v in arrays.items()})
+    named: dict[str, Any] = {name: np.asarray(array) for name, array in arrays.items()}
+    np.savez_compressed(buffer, **named)
     return buffer.getvalue()
 
 
@@ -251,7 +252,7 @@ class Store:
                 ),
             )
             map_id = cursor.lastrowid
-        return self.get_map(map_id)  # type: ignore[return-value]
+        return self.get_map(map_id)  # type: ignore[arg-type,return-value]
 
     def update_map(
         self,

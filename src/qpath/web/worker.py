@@ -33,7 +33,7 @@ import time
 from collections.abc import Callable
 from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -97,10 +97,11 @@ def _warm_up() -> None:
     """Train once on a tiny map so numba's kernels are compiled before the first real run."""
     from ..grid import Grid
     from ..learn import LEARNERS, train
+    from ..learn.train import LearnerName
 
     grid = Grid.empty(3, 3, start=(2, 0), goal=(0, 2))
     for learner in LEARNERS:
-        train(grid, learner=learner, seed=0, max_episodes=3)
+        train(grid, learner=cast(LearnerName, learner), seed=0, max_episodes=3)
 
 
 def train_settings(settings: dict[str, Any]) -> dict[str, Any]:
@@ -279,12 +280,10 @@ def _pack_result(grid, result, optimal) -> tuple[dict[str, Any], dict[str, bytes
     return summary, blobs
 
 
-def _policy_bytes(result, grid) -> bytes | None:
+def _policy_bytes(result, grid) -> bytes:
     """The policy ``.npz`` as bytes (written by :func:`qpath.learn.policy.save_policy`)."""
-    try:
-        from ..learn.policy import save_policy
-    except ImportError:  # pragma: no cover - the policy module is part of the core
-        return None
+    from ..learn.policy import save_policy
+
     with tempfile.TemporaryDirectory(prefix="qpath-policy-") as folder:
         target = Path(folder) / "policy.npz"
         save_policy(target, result, grid)
