@@ -17,17 +17,17 @@ import subprocess
 import sys
 import threading
 import zipfile
-from collections.abc import Callable
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias
 
-from fastapi import FastAPI, Query
+from fastapi import APIRouter, Query
 from fastapi import Path as PathParam
 from fastapi.exceptions import HTTPException
 from fastapi.responses import Response
 
+from .deps import StoreDep, find_run
 from .store import Store
 
-__all__ = ["add_robot_routes", "robot_available", "robot_downloads"]
+__all__ = ["robot_available", "robot_downloads", "robot_router"]
 
 #: Seconds the server waits for a robot table to be learned.
 ROBOT_TABLE_TIMEOUT = 180.0
@@ -65,26 +65,26 @@ def robot_downloads(record: dict[str, Any]) -> list[dict[str, str]]:
     return items
 
 
-def add_robot_routes(
-    app: FastAPI,
-    store: Store,
-    find_run: Callable[[int], dict[str, Any]],
-    attachment: Callable[[bytes, str, str], Response],
-) -> None:
-    """Add ``/api/robot/...`` and ``/api/runs/{id}/robot/motion.json`` (if qpath.robot exists)."""
+def robot_router() -> APIRouter | None:
+    """``/api/robot/...`` and ``/api/runs/{id}/robot/motion.json`` (None without qpath.robot)."""
     if not robot_available():
-        return
+        return None
     from ..robot.export import c_sources, table_json
     from ..robot.motion import plan_path
     from ..robot.table import RobotTable
     from ..robot.variants import VARIANTS
+    from .views import attachment  # here: views lists the robot's downloads
 
-    variant_type = Literal[tuple(VARIANTS)]  # type: ignore[valid-type]
+    if TYPE_CHECKING:
+        variant_type: TypeAlias = str
+    else:  # the variants' names, as an enum in /docs
+        variant_type = Literal[tuple(VARIANTS)]
     seed_type = Annotated[int, Query(ge=0, le=2**31 - 1, description="training seed")]
     run_id_type = Annotated[int, PathParam(ge=1, le=2**53, description="run id")]
     building = threading.Lock()  # one table is learned at a time: it takes a core
+    router = APIRouter(tags=["downloads"])
 
-    def table(variant: str, seed: int) -> RobotTable:
+    def table(store: Store, variant: str, seed: int) -> RobotTable:
         data = store.robot_table(variant, seed)
         if data is None:
             with building:
@@ -95,22 +95,22 @@ def add_robot_routes(
                     store.put_robot_table(variant, seed, data)
         return RobotTable.from_bytes(data, source=f"robot table {variant}/{seed}")
 
-    @app.get("/api/robot/{variant}/table.bin", tags=["downloads"])
-    def robot_table_bin(variant: variant_type, seed: seed_type = 0) -> Response:
+    @router.get("/api/robot/{variant}/table.bin")
+    def robot_table_bin(variant: variant_type, store: StoreDep, seed: seed_type = 0) -> Response:
         """The robot's binary table (at most 2048 bytes), learned on first use and kept."""
-        data = table(variant, seed).to_bytes()
+        data = table(store, variant, seed).to_bytes()
         return attachment(data, "application/octet-stream", f"robot-{variant}-{seed}.bin")
 
-    @app.get("/api/robot/{variant}/table.json", tags=["downloads"])
-    def robot_table_json(variant: variant_type, seed: seed_type = 0) -> Response:
+    @router.get("/api/robot/{variant}/table.json")
+    def robot_table_json(variant: variant_type, store: StoreDep, seed: seed_type = 0) -> Response:
         """The robot's table as JSON: values, run-time policy, actions, motion constants."""
-        text = json.dumps(table_json(table(variant, seed)), indent=1) + "\n"
+        text = json.dumps(table_json(table(store, variant, seed)), indent=1) + "\n"
         return attachment(text.encode(), "application/json", f"robot-{variant}-{seed}.json")
 
-    @app.get("/api/robot/{variant}/firmware.zip", tags=["downloads"])
-    def robot_firmware(variant: variant_type, seed: seed_type = 0) -> Response:
+    @router.get("/api/robot/{variant}/firmware.zip")
+    def robot_firmware(variant: variant_type, store: StoreDep, seed: seed_type = 0) -> Response:
         """The C export for an 8051 (``qpath_robot.c`` and ``.h``; gcc and sdcc compile it)."""
-        header, source = c_sources(table(variant, seed), name="qpath_robot")
+        header, source = c_sources(table(store, variant, seed), name="qpath_robot")
         buffer = io.BytesIO()
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("qpath_robot.h", header)
@@ -119,16 +119,18 @@ def add_robot_routes(
             buffer.getvalue(), "application/zip", f"robot-{variant}-{seed}-firmware.zip"
         )
 
-    @app.get("/api/runs/{run_id}/robot/motion.json", tags=["downloads"])
-    def robot_motion(run_id: run_id_type) -> Response:
+    @router.get("/api/runs/{run_id}/robot/motion.json")
+    def robot_motion(run_id: run_id_type, store: StoreDep) -> Response:
         """Stepper commands and timing that drive the run's learned path (robot facing north)."""
-        record = find_run(run_id)
+        record = find_run(store, run_id)
         result = record.get("result") or {}
         if record["status"] != "done" or not result.get("reached_goal"):
             raise HTTPException(409, f"run {run_id} has no learned path to the goal")
         plan = plan_path([tuple(cell) for cell in result["path"]], heading=0)
         text = json.dumps({"run": run_id, "path": result["path"], **plan.to_json()}, indent=1)
         return attachment(text.encode(), "application/json", f"run-{run_id}-motion.json")
+
+    return router
 
 
 def _learn_table(variant: str, seed: int) -> bytes:

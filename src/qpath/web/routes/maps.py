@@ -1,0 +1,124 @@
+"""``/api/maps``: saved maps (list, save, read, replace, delete), generated and uploaded maps.
+
+Maps arrive as JSON rows or as file *content* (``/api/maps/parse``), never as a file name.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.exceptions import HTTPException
+from fastapi.responses import Response
+
+from ...errors import InputError
+from ...grid import Grid
+from .. import schemas as s
+from ..deps import Limit, LimitsDep, MapId, Offset, StoreDep, find_map
+from ..views import map_data, map_out
+
+__all__ = ["router"]
+
+router = APIRouter(tags=["maps"])
+
+_MOVINGAI_NOTE = (
+    "Moving AI map: '.', 'G' and 'S' (swamp) are free; '@', 'O', 'T' and 'W' "
+    "(water) are blocked. It has no start or goal: place them."
+)
+
+
+def _saved_map(body: s.MapIn, max_side: int) -> tuple[Grid, str]:
+    """The grid of a map to save and its name (given, or from its size)."""
+    grid = s.map_to_grid(body, max_side=max_side, need_endpoints=False)
+    return grid, body.name or f"map {grid.height}x{grid.width}"
+
+
+@router.get("/api/maps", response_model=s.MapList)
+def list_maps(store: StoreDep, limit: Limit = 100, offset: Offset = 0) -> dict[str, Any]:
+    """Saved maps, newest first."""
+    return {"maps": store.list_maps(limit=limit, offset=offset), "total": store.count_maps()}
+
+
+@router.post("/api/maps", status_code=201, response_model=s.MapOut)
+def create_map(body: s.MapIn, store: StoreDep, limits: LimitsDep) -> dict[str, Any]:
+    """Save a map (start and goal optional)."""
+    grid, name = _saved_map(body, limits.max_side)
+    record = store.add_map(name, s.rows_of(grid), s.cell_json(grid.start), s.cell_json(grid.goal))
+    return map_out(record)
+
+
+@router.get("/api/maps/{map_id}", response_model=s.MapOut)
+def get_map(map_id: MapId, store: StoreDep) -> dict[str, Any]:
+    """One saved map."""
+    return map_out(find_map(store, map_id))
+
+
+@router.put("/api/maps/{map_id}", response_model=s.MapOut)
+def update_map(map_id: MapId, body: s.MapIn, store: StoreDep, limits: LimitsDep) -> dict[str, Any]:
+    """Replace a saved map."""
+    find_map(store, map_id)
+    grid, name = _saved_map(body, limits.max_side)
+    record = store.update_map(
+        map_id, name, s.rows_of(grid), s.cell_json(grid.start), s.cell_json(grid.goal)
+    )
+    if record is None:
+        raise HTTPException(404, f"no map {map_id}")
+    return map_out(record)
+
+
+@router.delete("/api/maps/{map_id}", status_code=204)
+def delete_map(map_id: MapId, store: StoreDep) -> Response:
+    """Delete a saved map (runs made from it keep their own copy)."""
+    if not store.delete_map(map_id):
+        raise HTTPException(404, f"no map {map_id}")
+    return Response(status_code=204)
+
+
+@router.post("/api/maps/generate", response_model=s.MapData)
+def generate_map(body: s.GenerateIn, limits: LimitsDep) -> dict[str, Any]:
+    """Generate a random, maze or rooms map (not saved)."""
+    from ...maps import generate
+
+    for name in ("height", "width"):
+        if getattr(body, name) > limits.max_side:
+            raise s.FieldError(("body", name), f"at most {limits.max_side} on this server")
+    try:
+        grid = generate(body.kind, body.height, body.width, density=body.density, seed=body.seed)
+    except InputError as exc:
+        field = "density" if "density" in str(exc) else "kind"
+        raise s.FieldError(("body", field), str(exc)) from None
+    return map_data(grid)
+
+
+@router.post("/api/maps/parse", response_model=s.MapData)
+def parse_map(body: s.ParseIn, limits: LimitsDep) -> dict[str, Any]:
+    """Read the content of an ASCII or Moving AI ``.map`` file (not saved)."""
+    from ...maps import parse_ascii, parse_movingai
+
+    text = body.text
+    fmt = body.format
+    if fmt == "auto":
+        first = next((line for line in text.splitlines() if line.strip()), "")
+        fmt = "movingai" if first.strip().lower().startswith("type") else "ascii"
+    name = _display_name(body.filename)
+    try:
+        grid = (parse_movingai if fmt == "movingai" else parse_ascii)(text, path=name)
+    except InputError as exc:
+        raise s.FieldError(("body", "text"), str(exc)) from None
+    max_side = limits.max_side
+    if grid.height > max_side or grid.width > max_side:
+        raise s.FieldError(
+            ("body", "text"),
+            f"the map is {grid.height}x{grid.width}; this server takes maps up to "
+            f"{max_side}x{max_side}",
+        )
+    return map_data(grid, _MOVINGAI_NOTE if fmt == "movingai" else None)
+
+
+def _display_name(filename: str | None) -> str | None:
+    """A file name for messages only: the last component, printable characters."""
+    if not filename:
+        return None
+    base = filename.replace("\\", "/").rsplit("/", 1)[-1]
+    clean = "".join(ch for ch in base if ch.isprintable())[:100]
+    return clean or None
