@@ -6,11 +6,13 @@ import contextlib
 import importlib.util
 import io
 import json
+import re
 import socket
 import sqlite3
 import time
 import warnings
 import zipfile
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +30,7 @@ from qpath.learn import read_demo
 from qpath.maps import format_ascii, generate, read_map
 from qpath.plan import shortest_path
 from qpath.web.app import create_app
+from qpath.web.routes.page import MODULES
 from qpath.web.store import Store
 
 from .conftest import EXAMPLES, serve_in_thread
@@ -427,13 +430,17 @@ def test_generated_and_uploaded_maps_come_back_as_rows(client):
 def test_page_and_its_files_are_served_locally(client):
     page = client.get("/")
     assert page.status_code == 200 and "text/html" in page.headers["content-type"]
-    for name in ("app.js", "style.css", "favicon.svg"):
+    assert '<script type="module" src="/static/main.js">' in page.text
+    for name in ("style.css", "favicon.svg"):
         assert client.get(f"/static/{name}").status_code == 200
-    for text in (
-        page.text,
-        client.get("/static/app.js").text,
-        client.get("/static/style.css").text,
-    ):
+    texts = [page.text, client.get("/static/style.css").text]
+    for name in MODULES:
+        module = client.get(f"/static/{name}")
+        assert module.status_code == 200
+        # a browser runs an ES module only when it is served as JavaScript
+        assert module.headers["content-type"].startswith("text/javascript")
+        texts.append(module.text)
+    for text in texts:
         assert "http://" not in text and "https://" not in text and "//cdn" not in text
     for sneaky in ("../app.py", "..%2Fapp.py", "store.py", "%2e%2e/%2e%2e/pyproject.toml"):
         assert client.get(f"/static/{sneaky}").status_code == 404
@@ -447,6 +454,20 @@ def test_page_and_its_files_are_served_locally(client):
     assert {"/api/runs", "/api/runs/{run_id}", "/api/maps", "/api/maps/{map_id}"} <= set(
         spec["paths"]
     )
+
+
+def test_every_page_module_and_import_is_served():
+    """The static folder's modules are the served list; they import only served modules."""
+    static = resources.files("qpath.web") / "static"
+    on_disk = {item.name for item in static.iterdir() if item.name.endswith(".js")}
+    assert on_disk == set(MODULES)
+    imported = {"main.js"}  # the page's <script type="module">
+    for name in MODULES:
+        text = (static / name).read_text(encoding="utf-8")
+        for target in re.findall(r'^import .* from "\./([^"]+)";$', text, flags=re.M):
+            assert target in MODULES, f"{name} imports {target}, which is not served"
+            imported.add(target)
+    assert imported == set(MODULES)  # and each module is used
 
 
 # --- durability -----------------------------------------------------------------------------------

@@ -264,7 +264,7 @@ def test_a_512_by_512_map_is_drawn_on_one_canvas(page):
     shot(page, "web-6-512")
 
 
-DEMO_PURPLE = (94, 60, 153)  # COLORS.demo in app.js
+DEMO_PURPLE = (94, 60, 153)  # COLORS.demo in canvas.js
 
 
 def test_draw_a_demonstration_train_with_it_and_see_it_again_after_a_reload(page):

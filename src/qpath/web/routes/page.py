@@ -14,13 +14,18 @@ from fastapi.exceptions import HTTPException
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import Response
 
-__all__ = ["STATIC", "docs_router", "router", "swagger_assets"]
+__all__ = ["MODULES", "STATIC", "docs_router", "router", "swagger_assets"]
 
 _JS = "text/javascript; charset=utf-8"
+#: The page's ES modules (``main.js`` imports the others; no build step).
+MODULES = (
+    "main.js", "model.js", "api.js", "format.js", "canvas.js", "map.js", "demo.js",
+    "editor.js", "form.js", "run.js", "charts.js", "lists.js",
+)  # fmt: skip
 #: The files under ``/static/`` and their media types.
 STATIC = {
     "index.html": "text/html; charset=utf-8",
-    "app.js": _JS,
+    **dict.fromkeys(MODULES, _JS),
     "style.css": "text/css; charset=utf-8",
     "favicon.svg": "image/svg+xml",
 }

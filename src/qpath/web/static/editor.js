@@ -1,0 +1,190 @@
+// Editing the map with the pointer (paint, erase, place the start and the goal, draw the
+// demonstration) and the map card's buttons: resize, clear, generate, upload, download, save.
+import { api, notify } from "./api.js";
+import { canvas, cellAt, draw, rebuildBase, updateTitle } from "./canvas.js";
+import { demoStrokeTo, startDemoStroke } from "./demo.js";
+import { refreshMaps } from "./lists.js";
+import { firstFree, loadRows, mapEdited, paintLine, placeEndpoint, resize, setCell } from "./map.js";
+import { $, index, rows, same, state } from "./model.js";
+
+const TOOL_HINTS = {
+  obstacle: "Click or drag to paint obstacles (a stroke that starts on an obstacle erases; right button erases).",
+  erase: "Click or drag to erase obstacles.",
+  start: "Click a free cell to place the start.",
+  goal: "Click a free cell to place the goal.",
+  demo: "Press on the start and drag through neighbouring cells to the goal: the learner is shown " +
+    "this path. Step back along it to undo, press on it to cut it there; Backspace removes the last cell.",
+};
+
+function chooseTool(tool) {
+  state.tool = tool;
+  $("tool-hint").textContent = TOOL_HINTS[tool];
+}
+
+function showHover(cell) {
+  $("hover").textContent = cell
+    ? `row ${cell[0]}, col ${cell[1]} · node ${index(cell[0], cell[1])}${state.blocked[index(cell[0], cell[1])] ? " · obstacle" : ""}`
+    : "";
+}
+
+function downloadText(text, filename) {
+  const url = URL.createObjectURL(new Blob([text], { type: "text/plain" }));
+  const a = document.createElement("a");
+  a.href = url;
+  a.download = filename;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+function fileStem() {
+  return (state.mapName || "map").replace(/[^A-Za-z0-9._-]+/g, "-").slice(0, 60) || "map";
+}
+
+function endStroke() {
+  if (state.stroke && state.stroke.changed) mapEdited();
+  state.stroke = null;
+}
+
+// Pointer gestures on the map canvas.
+export function bindPointer() {
+  canvas.addEventListener("pointerdown", (event) => {
+    const cell = cellAt(event);
+    if (!cell) return;
+    event.preventDefault();
+    canvas.setPointerCapture(event.pointerId);
+    if (state.tool === "start" || state.tool === "goal") {
+      placeEndpoint(state.tool, cell);
+      return;
+    }
+    if (state.tool === "demo") {
+      if (event.button === 0) startDemoStroke(cell);
+      return;
+    }
+    const erase = state.tool === "erase" || event.button === 2 || state.blocked[index(cell[0], cell[1])] === 1;
+    state.stroke = { value: erase ? 0 : 1, last: cell, changed: false };
+    state.stroke.changed = setCell(cell[0], cell[1], state.stroke.value);
+    draw();
+  });
+
+  canvas.addEventListener("pointermove", (event) => {
+    const cell = cellAt(event);
+    showHover(cell);
+    if (!state.stroke || !cell) return;
+    if (same(cell, state.stroke.last)) return;
+    if (state.stroke.demo) {
+      demoStrokeTo(cell);
+      return;
+    }
+    state.stroke.changed = paintLine(state.stroke.last, cell, state.stroke.value) || state.stroke.changed;
+    state.stroke.last = cell;
+    draw();
+  });
+
+  canvas.addEventListener("pointerup", endStroke);
+  canvas.addEventListener("pointercancel", endStroke);
+  canvas.addEventListener("pointerleave", () => showHover(null));
+  canvas.addEventListener("contextmenu", (event) => event.preventDefault());
+}
+
+// The map card's tools and buttons.
+export function bindMapTools() {
+  document.querySelectorAll('input[name="tool"]').forEach((input) => {
+    input.addEventListener("change", () => chooseTool(input.value));
+  });
+  chooseTool(state.tool);
+
+  $("resize").addEventListener("click", () => {
+    const max = state.info ? state.info.max_side : 512;
+    const height = parseInt($("rows").value, 10);
+    const width = parseInt($("cols").value, 10);
+    if (!(height >= 2 && height <= max && width >= 2 && width <= max)) {
+      notify(`Rows and columns must be between 2 and ${max}.`, "error");
+      return;
+    }
+    resize(height, width);
+  });
+
+  $("clear").addEventListener("click", () => {
+    state.blocked.fill(0);
+    rebuildBase();
+    mapEdited();
+    draw();
+  });
+
+  $("node-numbers").addEventListener("change", draw);
+
+  $("generate").addEventListener("click", async () => {
+    const body = {
+      kind: $("gen-kind").value,
+      height: parseInt($("rows").value, 10),
+      width: parseInt($("cols").value, 10),
+    };
+    const density = $("gen-density").value;
+    if (body.kind === "random" && density !== "") body.density = Number(density);
+    const seed = $("gen-seed").value;
+    if (seed !== "") body.seed = parseInt(seed, 10);
+    try {
+      const data = await api("POST", "/api/maps/generate", body);
+      state.mapId = null;
+      state.mapName = `${body.kind} ${data.height}×${data.width}`;
+      $("map-name").value = state.mapName;
+      loadRows(data.map, data.start, data.goal);
+    } catch (error) {
+      notify(error.message, "error");
+    }
+  });
+
+  $("upload").addEventListener("change", async (event) => {
+    const file = event.target.files[0];
+    event.target.value = "";
+    if (!file) return;
+    if (file.size > 16 * 1024 * 1024) {
+      notify(`${file.name} is too large (${Math.round(file.size / 1048576)} MiB).`, "error");
+      return;
+    }
+    try {
+      const text = await file.text();
+      const data = await api("POST", "/api/maps/parse", { text, filename: file.name });
+      state.mapId = null;
+      state.mapName = file.name.replace(/\.[^.]*$/, "");
+      $("map-name").value = state.mapName;
+      loadRows(data.map, data.start, data.goal);
+      if (!state.start) state.start = firstFree(0, 1);
+      if (!state.goal) state.goal = firstFree(state.blocked.length - 1, -1);
+      draw();
+      notify(data.note || `Loaded ${file.name} (${data.height} × ${data.width}).`, "info", data.note ? 10 : 4);
+    } catch (error) {
+      notify(error.message, "error", 10);
+    }
+  });
+
+  $("download-ascii").addEventListener("click", () => {
+    const lines = rows().map((line, r) => line.split("").map((ch, c) => {
+      if (same([r, c], state.start)) return "S";
+      if (same([r, c], state.goal)) return "G";
+      return ch;
+    }).join(""));
+    downloadText(lines.join("\n") + "\n", `${fileStem()}.txt`);
+  });
+
+  $("download-movingai").addEventListener("click", () => {
+    const body = rows().map((line) => line.replaceAll("#", "@")).join("\n");
+    downloadText(`type octile\nheight ${state.height}\nwidth ${state.width}\nmap\n${body}\n`, `${fileStem()}.map`);
+  });
+
+  $("save-map").addEventListener("click", async () => {
+    const name = $("map-name").value.trim() || undefined;
+    try {
+      const saved = await api("POST", "/api/maps", { name, map: rows(), start: state.start, goal: state.goal });
+      state.mapId = saved.id;
+      state.mapName = saved.name;
+      updateTitle();
+      notify(`Saved map #${saved.id} “${saved.name}”.`, "info", 3);
+      refreshMaps();
+    } catch (error) {
+      notify(error.message, "error");
+    }
+  });
+}
