@@ -571,6 +571,7 @@ def test_fuzzing_the_openapi_schema_finds_no_server_error(live_server):
     schemathesis = pytest.importorskip("schemathesis")
     from hypothesis import HealthCheck, Phase, given, settings
     from schemathesis.checks import not_a_server_error
+    from schemathesis.errors import FailureGroup
 
     schema = schemathesis.openapi.from_url(f"{live_server}/openapi.json")
     failures = []
@@ -594,7 +595,7 @@ def test_fuzzing_the_openapi_schema_finds_no_server_error(live_server):
             response = case.call(timeout=20)
             try:
                 case.validate_response(response, checks=[not_a_server_error])
-            except Exception as exc:
+            except FailureGroup as exc:  # a BaseExceptionGroup: `except Exception` missed it
                 failures.append(f"{case.method} {case.formatted_path}: {exc}")
 
         check()
