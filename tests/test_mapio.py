@@ -439,7 +439,7 @@ def _make_bad_file(tmp_path: Path, kind: str) -> Path:
 def test_read_map_bad_files_give_one_line_errors_naming_the_file(
     tmp_path, monkeypatch, kind, reason
 ):
-    monkeypatch.setattr(maps, "MAX_FILE_BYTES", 1000)
+    monkeypatch.setattr(maps._text, "MAX_FILE_BYTES", 1000)
     path = _make_bad_file(tmp_path, kind)
     for reader in (read_map, read_ascii):
         error = raises_format_error(reader, path)

@@ -16,18 +16,21 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Literal, NamedTuple
 
 import numpy as np
 
-from .errors import CellError, InputError
+from .errors import CellError, InputError, MapFormatError
 
 __all__ = [
     "HIT_OBSTACLE",
     "HIT_WALL",
+    "MAX_SIDE",
     "METRICS",
     "MOVED",
     "MOVE_DELTAS",
@@ -51,6 +54,9 @@ METRICS: tuple[Metric, ...] = ("octile", "steps")
 
 #: Outcome codes of a move, as stored in :attr:`Transitions.outcome`.
 MOVED, HIT_WALL, HIT_OBSTACLE = 0, 1, 2
+
+#: Largest map side accepted from any file, generator or ``--size``.
+MAX_SIDE = 4096
 
 
 class Move(IntEnum):
@@ -189,9 +195,7 @@ class Grid:
 
         For reading files with error positions use :func:`qpath.maps.read_ascii`.
         """
-        from .maps import parse_ascii
-
-        return parse_ascii("\n".join(rows))
+        return _parse_ascii("\n".join(rows))
 
     # --- geometry -------------------------------------------------------------------------
     @property
@@ -345,3 +349,107 @@ def _transitions(blocked: np.ndarray, corner_cutting: bool) -> Transitions:
     next_node.flags.writeable = False
     outcome.flags.writeable = False
     return Transitions(next_node, outcome)
+
+
+# --- ASCII rows -------------------------------------------------------------------------------
+# The ASCII row parser lives here, not in qpath.maps, so that Grid.from_rows needs nothing above
+# the grid; qpath.maps.parse_ascii is its public name and the other formats share its helpers.
+_PathLike = str | os.PathLike[str]
+_ASCII_LEGEND = ".#@SG"
+_ASCII_BLOCKED = "#@"
+
+
+def _lines(text: str) -> list[str]:
+    """Split on LF, CRLF or CR; a final line end adds no empty line."""
+    lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    if lines[-1] == "":
+        lines.pop()
+    return lines
+
+
+def _codes(chars: str) -> np.ndarray:
+    return np.frombuffer(chars.encode("ascii"), dtype=np.uint8)
+
+
+def _row_problem(
+    rows: Sequence[str], legend: str, width: int, expected: str = ""
+) -> tuple[int, int, str] | None:
+    """First bad row as ``(row index, 0-based column, reason)``, or ``None`` if all are good.
+
+    ``expected`` is added to the ragged-row reason to say where the width comes from.
+    """
+    allowed = set(legend)
+    for index, row in enumerate(rows):
+        unknown = set(row) - allowed
+        if unknown:
+            column = next(i for i, char in enumerate(row) if char in unknown)
+            return (
+                index,
+                column,
+                f"unknown character {row[column]!r} (expected one of {' '.join(legend)})",
+            )
+        if len(row) != width:
+            reason = f"ragged row: {len(row)} cells, expected {width}{expected}"
+            return index, min(len(row), width), reason
+    return None
+
+
+def _char_array(rows: Sequence[str], width: int) -> np.ndarray:
+    """Checked rows as a ``uint8`` array of character codes."""
+    return np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(len(rows), width)
+
+
+def _check_rows(
+    rows: Sequence[str],
+    linenos: Sequence[int],
+    legend: str,
+    width: int,
+    expected: str,
+    path: _PathLike | None,
+) -> np.ndarray:
+    """Rows from a text file as character codes; errors name the line and column."""
+    problem = _row_problem(rows, legend, width, f" ({expected})")
+    if problem is not None:
+        index, column, reason = problem
+        raise MapFormatError(reason, path=path, line=linenos[index], column=column + 1)
+    return _char_array(rows, width)
+
+
+def _parse_ascii(text: str, *, path: _PathLike | None = None) -> Grid:
+    """Read an ASCII map: :func:`qpath.maps.parse_ascii`."""
+    rows: list[str] = []
+    linenos: list[int] = []
+    for number, line in enumerate(_lines(text), start=1):
+        line = line.rstrip()
+        if line and not line.lstrip().startswith(";"):
+            rows.append(line)
+            linenos.append(number)
+    if not rows:
+        raise MapFormatError("empty map: no rows", path=path)
+    if len(rows) > MAX_SIDE:
+        raise MapFormatError(f"more than {MAX_SIDE} rows", path=path, line=linenos[MAX_SIDE])
+    width = len(rows[0])
+    if width > MAX_SIDE:
+        raise MapFormatError(
+            f"row of {width} cells is over the limit of {MAX_SIDE}", path=path, line=linenos[0]
+        )
+    chars = _check_rows(rows, linenos, _ASCII_LEGEND, width, f"as on line {linenos[0]}", path)
+    start = _marker(chars, "S", "start", linenos, path)
+    goal = _marker(chars, "G", "goal", linenos, path)
+    return Grid(np.isin(chars, _codes(_ASCII_BLOCKED)), start=start, goal=goal)
+
+
+def _marker(
+    chars: np.ndarray, letter: str, what: str, linenos: Sequence[int], path: _PathLike | None
+) -> Cell | None:
+    """The one cell marked ``letter``, ``None`` if there is none; two are an error."""
+    found = np.argwhere(chars == ord(letter))
+    if len(found) > 1:
+        (row0, col0), (row, col) = found[0], found[1]
+        raise MapFormatError(
+            f"second {what} {letter!r} (the first is at line {linenos[row0]}, column {col0 + 1})",
+            path=path,
+            line=linenos[row],
+            column=int(col) + 1,
+        )
+    return (int(found[0][0]), int(found[0][1])) if len(found) else None
