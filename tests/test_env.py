@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -12,8 +15,9 @@ from gymnasium.error import ResetNeeded
 from gymnasium.utils.env_checker import check_env
 
 from qpath.env import _COLOURS, ENV_ID, GridNav, register_envs
-from qpath.errors import CellError, InputError
+from qpath.errors import CellError, InputError, MapFormatError
 from qpath.grid import HIT_OBSTACLE, HIT_WALL, MOVED, Grid, Move, move_costs
+from qpath.maps import read_map
 
 SQRT2 = math.sqrt(2.0)
 
@@ -381,3 +385,96 @@ def test_render_without_render_mode_warns_and_returns_none(grid):
     env.reset()
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.render() is None
+
+
+# --- the map argument (FrozenLake's habit) and registration ------------------------------------
+PAPER_ROOT = Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_make_without_arguments_is_the_papers_8x8_example():
+    import qpath  # noqa: F401  (registers the envs)
+
+    env = gymnasium.make(ENV_ID)
+    assert env.unwrapped.grid == read_map(PAPER_ROOT / "paper-8x8.txt")
+    assert env.reset(seed=0) == (50, {"cell": (6, 2)})
+    assert env.unwrapped.grid.goal == (0, 6) and not env.unwrapped.grid.blocked.any()
+
+
+@pytest.mark.parametrize("form", ["str-path", "path", "rows", "tuple-rows", "grid", "grid-keyword"])
+def test_map_argument_takes_a_file_path_rows_or_a_grid(tmp_path, grid, form):
+    path = tmp_path / "m.txt"
+    path.write_text("\n".join(ROWS) + "\n")
+    kwargs = {
+        "str-path": {"map": str(path)},
+        "path": {"map": path},
+        "rows": {"map": list(ROWS)},
+        "tuple-rows": {"map": tuple(ROWS)},
+        "grid": {"map": grid},
+        "grid-keyword": {"grid": grid},
+    }[form]
+    assert GridNav(**kwargs).grid == grid
+    assert gymnasium.make(ENV_ID, **kwargs).unwrapped.grid == grid
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        pytest.param({"map": 42}, InputError, "map must be a map file path", id="number"),
+        pytest.param({"map": ["S.", 3]}, InputError, "list of row strings", id="bad-row"),
+        pytest.param({"map": "no/such/map.txt"}, MapFormatError, "no such file", id="missing"),
+        pytest.param({"map": ["S.x", "..G"]}, MapFormatError, "unknown character", id="bad-char"),
+        pytest.param({"grid": ["S.G"]}, InputError, "grid must be a qpath.grid.Grid", id="grid"),
+        pytest.param({"map": ["S.G"], "grid": Grid.empty(1, 3)}, InputError, "not both", id="both"),
+    ],
+)
+def test_a_bad_map_argument_is_a_clear_error(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        GridNav(**kwargs)
+
+
+def test_import_qpath_loads_no_robot_web_or_matplotlib_module():
+    code = (
+        "import qpath, sys; "
+        "print(sorted(m for m in sys.modules "
+        "if m.startswith(('qpath.robot', 'qpath.web', 'qpath.env', 'matplotlib'))))"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "[]"
+
+
+def test_import_qpath_registers_both_envs_by_entry_point_and_make_works():
+    code = (
+        "import gymnasium, qpath\n"
+        "print(gymnasium.spec('qpath/GridNav-v0').entry_point)\n"
+        "print(gymnasium.spec('qpath/RobotNav-v0').entry_point)\n"
+        "print(type(gymnasium.make('qpath/GridNav-v0').unwrapped).__name__)\n"
+        "print(type(gymnasium.make('qpath/RobotNav-v0').unwrapped).__name__)\n"
+        "import importlib, warnings\n"
+        "warnings.simplefilter('error')\n"
+        "importlib.reload(qpath)  # registering again neither warns nor fails\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == [
+        "qpath.env:GridNav",
+        "qpath.robot.env:RobotNav",
+        "GridNav",
+        "RobotNav",
+    ]
+
+
+def test_top_level_api_is_lazy_and_complete():
+    import qpath
+    from qpath.learn.result import TrainingResult
+    from qpath.learn.train import train
+    from qpath.maps import read_map as maps_read_map
+    from qpath.plan import shortest_path
+
+    assert qpath.train is train and qpath.TrainingResult is TrainingResult
+    assert qpath.read_map is maps_read_map and qpath.shortest_path is shortest_path
+    assert qpath.Grid is Grid and qpath.GridNav is GridNav
+    assert set(qpath.__all__) <= set(dir(qpath))
+    for name in qpath.__all__:
+        assert getattr(qpath, name) is not None
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        _ = qpath.nothing

@@ -219,3 +219,46 @@ def test_module_examples_run(module):
     mod = importlib.import_module(f"qpath.robot.{module}")
     failures, _ = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
     assert failures == 0
+
+
+# --- the map argument ---------------------------------------------------------------------------
+def test_robotnav_without_arguments_is_the_papers_8x8_example():
+    env = gymnasium.make(ROBOT_ENV_ID)
+    grid = env.unwrapped.grid
+    assert (grid.shape, grid.start, grid.goal, int(grid.blocked.sum())) == (
+        (8, 8),
+        (6, 2),
+        (0, 6),
+        0,
+    )
+    assert env.reset(seed=0)[1]["cell"] == (6, 2)
+
+
+@pytest.mark.parametrize("form", ["str-path", "path", "rows", "grid", "grid-keyword"])
+def test_robotnav_map_argument_takes_a_file_path_rows_or_a_grid(tmp_path, form):
+    rows = ["..G", ".#.", "S.."]
+    grid = Grid.from_rows(rows)
+    path = tmp_path / "m.txt"
+    path.write_text("\n".join(rows) + "\n")
+    kwargs = {
+        "str-path": {"map": str(path)},
+        "path": {"map": path},
+        "rows": {"map": rows},
+        "grid": {"map": grid},
+        "grid-keyword": {"grid": grid},
+    }[form]
+    assert RobotNav(**kwargs).grid == grid
+    assert gymnasium.make(ROBOT_ENV_ID, **kwargs).unwrapped.grid == grid
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        pytest.param({"map": 3.5}, "map must be a map file path", id="number"),
+        pytest.param({"map": "missing.map"}, "missing.map: no such file", id="missing-file"),
+        pytest.param({"grid": "a.txt"}, "grid must be a qpath.grid.Grid", id="grid-keyword"),
+    ],
+)
+def test_robotnav_bad_map_argument_is_a_clear_error(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        RobotNav(**kwargs)

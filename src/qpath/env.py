@@ -2,13 +2,11 @@
 
 :class:`GridNav` is the user-facing, reference version of the dynamics that the fast learners in
 :mod:`qpath.learn` run as numba kernels over the same arrays (:meth:`qpath.grid.Grid.transitions`).
-It is registered as ``qpath/GridNav-v0``:
+``import qpath`` registers it as ``qpath/GridNav-v0``; with no arguments it is the paper's 8x8
+example, ``map=`` takes a map file, ASCII rows or a :class:`~qpath.grid.Grid`:
 
->>> import gymnasium
->>> from qpath.grid import Grid
->>> from qpath.env import ENV_ID, register_envs
->>> register_envs()
->>> env = gymnasium.make(ENV_ID, grid=Grid.empty(3, 3, start=(2, 0), goal=(0, 2)))
+>>> import gymnasium, qpath
+>>> env = gymnasium.make("qpath/GridNav-v0", map=["..G", "...", "S.."])
 >>> env.reset(seed=0)
 (6, {'cell': (2, 0)})
 >>> observation, reward, terminated, truncated, info = env.step(1)  # NE
@@ -19,7 +17,7 @@ It is registered as ``qpath/GridNav-v0``:
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, Literal
+from typing import Any, Literal
 
 import gymnasium
 import numpy as np
@@ -28,6 +26,7 @@ from gymnasium.error import ResetNeeded
 
 from .errors import CellError, InputError
 from .grid import HIT_OBSTACLE, HIT_WALL, MOVED, Cell, Grid, Metric, check_metric, move_costs
+from .maps import MapSource, env_grid
 
 __all__ = ["ENV_ID", "REWARD_MODELS", "GridNav", "RewardModel", "register_envs"]
 
@@ -51,8 +50,8 @@ _COLOURS = {
 def register_envs() -> None:
     """Register ``qpath/GridNav-v0`` with Gymnasium; calling it again does nothing.
 
-    Importing :mod:`qpath.env` already calls it, so ``gymnasium.make("qpath/GridNav-v0", grid=...)``
-    works once :mod:`qpath.env` (or :mod:`qpath`, which imports it) has been imported.
+    ``import qpath`` (and so importing any of its modules) already registers it by entry point,
+    without importing this module.
     """
     if ENV_ID not in gymnasium.registry:
         gymnasium.register(id=ENV_ID, entry_point="qpath.env:GridNav")
@@ -110,7 +109,7 @@ class GridNav(gymnasium.Env):
     ## Episode End
     - Termination: the robot reaches the goal.
     - Truncation: after ``max_episode_steps`` steps, when given to the constructor. With
-      ``gymnasium.make(ENV_ID, grid=..., max_episode_steps=N)`` Gymnasium's ``TimeLimit`` wrapper
+      ``gymnasium.make(ENV_ID, map=..., max_episode_steps=N)`` Gymnasium's ``TimeLimit`` wrapper
       truncates instead (the env is registered without a limit).
 
     ## Information
@@ -119,7 +118,12 @@ class GridNav(gymnasium.Env):
     call).
 
     ## Arguments
-    - ``grid``: the map; it must have a start and a goal.
+    - ``map``: the map, which must have a start and a goal: a map file path (``str`` or path,
+      read with :func:`qpath.maps.read_map`), a list of ASCII row strings (``.`` free, ``#``
+      blocked, ``S`` start, ``G`` goal) or a :class:`~qpath.grid.Grid`. Default: the paper's
+      8x8 example (no obstacles, start node 50 = (6, 2), goal node 6 = (0, 6)).
+    - ``grid``: the map as a :class:`~qpath.grid.Grid` (the older keyword; give ``map`` or
+      ``grid``, not both).
     - ``metric``: ``"octile"`` (default) or ``"steps"``; the cost of a move.
     - ``corner_cutting``: allow a diagonal move past a blocked orthogonal neighbour (default
       ``False``, the Moving AI rule).
@@ -131,7 +135,10 @@ class GridNav(gymnasium.Env):
 
     ```python
     import gymnasium, qpath
-    env = gymnasium.make("qpath/GridNav-v0", grid=grid, reward="cost", max_episode_steps=500)
+    env = gymnasium.make("qpath/GridNav-v0")  # the paper's 8x8 example
+    env = gymnasium.make("qpath/GridNav-v0", map="examples/paper-10x10.txt", reward="cost",
+                         max_episode_steps=500)
+    env = gymnasium.make("qpath/GridNav-v0", map=["S.#", "..G"])
     ```
 
     ## Render
@@ -140,14 +147,20 @@ class GridNav(gymnasium.Env):
     - ``"rgb_array"``: a ``uint8`` image of shape ``(height * p, width * p, 3)`` with ``p`` pixels
       per cell (:attr:`cell_pixels`, from 1 on large maps up to 24 on small ones): free cells
       light, blocked dark, start blue, goal red, the robot a green disc.
+
+    ## Version History
+    - v0: initial version (``map=`` and the default 8x8 map were added without changing the
+      dynamics).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    # gymnasium.Env declares metadata an instance attribute, hence no ClassVar
+    metadata: dict[str, Any] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}  # noqa: RUF012
 
     def __init__(
         self,
-        grid: Grid,
+        map: MapSource | None = None,
         *,
+        grid: Grid | None = None,
         metric: Metric = "octile",
         corner_cutting: bool = False,
         reward: RewardModel = "paper",
@@ -156,8 +169,7 @@ class GridNav(gymnasium.Env):
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
     ) -> None:
-        if not isinstance(grid, Grid):
-            raise InputError(f"grid must be a qpath.grid.Grid, got {type(grid).__name__}")
+        grid = env_grid(map, grid)
         if grid.start is None:
             raise InputError("the map has no start: give the grid a start cell (S)")
         if grid.goal is None:
@@ -366,6 +378,3 @@ def _draw_disc(image: np.ndarray, cell: Cell, pixels: int, colour) -> None:
     top, left = cell[0] * pixels, cell[1] * pixels
     block = image[top : top + pixels, left : left + pixels]
     block[inside] = colour
-
-
-register_envs()

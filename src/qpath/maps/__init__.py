@@ -35,7 +35,7 @@ from ..grid import MAX_SIDE
 from ._text import MAX_FILE_BYTES
 from ._text import _read_text as _read_text  # the one file reader, used by qpath.learn.demo
 from .ascii import format_ascii, parse_ascii, read_ascii
-from .files import read_map, write_map
+from .files import PAPER_8X8, MapSource, as_grid, env_grid, read_map, write_map
 from .generators import MAP_KINDS, generate, maze_map, parse_size, random_map, rooms_map
 from .jsonmap import format_json, parse_json
 from .movingai import format_movingai, parse_movingai
@@ -45,7 +45,11 @@ __all__ = [
     "MAP_KINDS",
     "MAX_FILE_BYTES",
     "MAX_SIDE",
+    "PAPER_8X8",
+    "MapSource",
     "Scenario",
+    "as_grid",
+    "env_grid",
     "format_ascii",
     "format_json",
     "format_movingai",

@@ -1,7 +1,11 @@
-"""Reading and writing map files by suffix: ``.map`` Moving AI, ``.json`` JSON, else ASCII."""
+"""Reading and writing map files by suffix (``.map`` Moving AI, ``.json`` JSON, else ASCII), and
+:func:`as_grid`, which turns what a user gives as a map (a file path, rows, a Grid) into a Grid.
+"""
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from pathlib import Path
 
 from .._atomic import atomic_write_text
@@ -12,7 +16,23 @@ from .ascii import format_ascii, parse_ascii
 from .jsonmap import format_json, parse_json
 from .movingai import _MOVINGAI_HEADER, format_movingai, parse_movingai
 
-__all__ = ["read_map", "write_map"]
+__all__ = ["PAPER_8X8", "MapSource", "as_grid", "env_grid", "read_map", "write_map"]
+
+#: What a user may give as a map: a map file path, ASCII rows, or a :class:`~qpath.grid.Grid`.
+MapSource = Grid | str | os.PathLike[str] | Sequence[str]
+
+#: The paper's first example (``examples/paper-8x8.txt``): 8x8, no obstacles, start node 50 =
+#: (6, 2), goal node 6 = (0, 6).
+PAPER_8X8 = (
+    "......G.",
+    "........",
+    "........",
+    "........",
+    "........",
+    "........",
+    "..S.....",
+    "........",
+)
 
 
 def read_map(path: PathLike) -> Grid:
@@ -56,3 +76,37 @@ def write_map(grid: Grid, path: PathLike) -> None:
         atomic_write_text(path, text)
     except OSError as error:
         raise InputError(f"{path}: cannot write map: {error.strerror or error}") from None
+
+
+def as_grid(source: MapSource, *, what: str = "map") -> Grid:
+    """A :class:`~qpath.grid.Grid` from a map file path (``str`` or path, read with
+    :func:`read_map`), a list of ASCII row strings (``.`` ``#`` ``@`` ``S`` ``G``) or a Grid.
+
+    Anything else is an :class:`InputError`; a bad file or bad rows a :class:`MapFormatError`.
+
+    >>> as_grid(["S.", "#G"])
+    Grid(2x2, blocked=1, start=(0, 0), goal=(1, 1))
+    """
+    if isinstance(source, Grid):
+        return source
+    if isinstance(source, str | os.PathLike):
+        return read_map(source)
+    if isinstance(source, Sequence) and all(isinstance(row, str) for row in source):
+        return Grid.from_rows(list(source))
+    raise InputError(
+        f"{what} must be a map file path, a list of row strings or a qpath.grid.Grid, "
+        f"got {type(source).__name__}"
+    )
+
+
+def env_grid(map: MapSource | None = None, grid: Grid | None = None) -> Grid:
+    """The map of a Gymnasium env, FrozenLake's way: ``map=`` (anything :func:`as_grid` takes),
+    or the older ``grid=`` (a Grid), or with neither the paper's 8x8 example (:data:`PAPER_8X8`).
+    """
+    if grid is not None:
+        if map is not None:
+            raise InputError("give the map once: map= or grid=, not both")
+        if not isinstance(grid, Grid):
+            raise InputError(f"grid must be a qpath.grid.Grid, got {type(grid).__name__}")
+        return grid
+    return as_grid(PAPER_8X8 if map is None else map)

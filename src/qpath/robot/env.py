@@ -1,10 +1,10 @@
 """Gymnasium environment ``qpath/RobotNav-v0``: the paper's robot with its egocentric state.
 
->>> import gymnasium
->>> from qpath.grid import Grid
->>> from qpath.robot.env import ROBOT_ENV_ID, register
->>> register()
->>> env = gymnasium.make(ROBOT_ENV_ID, grid=Grid.empty(5, 5, start=(4, 0), goal=(0, 4)))
+``import qpath`` registers it by entry point; with no arguments it is the paper's 8x8 example,
+``map=`` takes a map file, ASCII rows or a :class:`~qpath.grid.Grid`.
+
+>>> import gymnasium, qpath
+>>> env = gymnasium.make("qpath/RobotNav-v0", map=Grid.empty(5, 5, start=(4, 0), goal=(0, 4)))
 >>> state, info = env.reset(seed=0)
 >>> info["heading"], info["bearing"], state
 (0, 0, 0)
@@ -16,7 +16,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -25,6 +25,7 @@ from gymnasium.error import ResetNeeded
 
 from ..errors import CellError, InputError
 from ..grid import HIT_OBSTACLE, HIT_WALL, MOVE_DELTAS, MOVED, Cell, Grid
+from ..maps import MapSource, env_grid
 from .actions import N_ACTIONS, N_HEADINGS, Action, apply_action, bearing4
 from .variants import RELATIVE_DIRECTIONS, Variant, bearing8, get_variant
 
@@ -35,7 +36,10 @@ ROBOT_ENV_ID = "qpath/RobotNav-v0"
 
 
 def register() -> None:
-    """Register ``qpath/RobotNav-v0`` with Gymnasium; calling it again does nothing."""
+    """Register ``qpath/RobotNav-v0`` with Gymnasium; calling it again does nothing.
+
+    ``import qpath`` already registers it by entry point, without importing this module.
+    """
     if ROBOT_ENV_ID not in gymnasium.registry:
         gymnasium.register(id=ROBOT_ENV_ID, entry_point="qpath.robot.env:RobotNav")
 
@@ -132,17 +136,36 @@ class RobotNav(gymnasium.Env):
     ``step`` also ``"length"`` (cells travelled by this action: 0, 1 or sqrt 2).
 
     ## Arguments
-    ``grid``, ``variant`` (``"paper"`` default, or ``"sensors"``), ``corner_cutting``,
-    ``rewards`` (a dict overriding some of the defaults above), ``max_episode_steps``,
-    ``render_mode`` (``None`` or ``"ansi"``).
+    - ``map``: the map, which must have a start and a goal: a map file path (``str`` or path,
+      read with :func:`qpath.maps.read_map`), a list of ASCII row strings or a
+      :class:`~qpath.grid.Grid`. Default: the paper's 8x8 example (start (6, 2), goal (0, 6)).
+    - ``grid``: the map as a :class:`~qpath.grid.Grid` (the older keyword; not with ``map``).
+    - ``variant``: the state variant, ``"paper"`` (default) or ``"sensors"``.
+    - ``corner_cutting``: allow a diagonal move past a blocked orthogonal neighbour.
+    - ``rewards``: a dict overriding some of the defaults above.
+    - ``max_episode_steps``: see Episode End.
+    - ``render_mode``: ``None`` or ``"ansi"`` (the map with the robot as an arrow, or ``R`` on a
+      diagonal heading).
+
+    ```python
+    import gymnasium, qpath
+    env = gymnasium.make("qpath/RobotNav-v0")  # the paper's 8x8 example
+    env = gymnasium.make("qpath/RobotNav-v0", map="examples/paper-10x10.txt", variant="sensors")
+    ```
+
+    ## Version History
+    - v0: initial version (``map=`` and the default 8x8 map were added without changing the
+      dynamics).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi"], "render_fps": 4}
+    # gymnasium.Env declares metadata an instance attribute, hence no ClassVar
+    metadata: dict[str, Any] = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012
 
     def __init__(
         self,
-        grid: Grid,
+        map: MapSource | None = None,
         *,
+        grid: Grid | None = None,
         variant: str | Variant = "paper",
         corner_cutting: bool = False,
         rewards: dict[str, float] | None = None,
@@ -151,8 +174,7 @@ class RobotNav(gymnasium.Env):
     ) -> None:
         from .train import TrainConfig
 
-        if not isinstance(grid, Grid):
-            raise InputError(f"grid must be a qpath.grid.Grid, got {type(grid).__name__}")
+        grid = env_grid(map, grid)
         if grid.start is None or grid.goal is None:
             raise InputError("the map needs a start (S) and a goal (G)")
         if grid.start == grid.goal:
