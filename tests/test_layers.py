@@ -1,0 +1,136 @@
+"""The architecture holds: layers point one way (import-linter contracts in pyproject.toml), no
+import cycles between modules or between packages (lazy function-level imports included), and the
+core (grid, maps, plan, errors, _atomic) imports nothing but numpy, scipy, numba and the standard
+library."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import grimp
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CORE = ("qpath.grid", "qpath.maps", "qpath.plan", "qpath.errors", "qpath._atomic")
+CORE_EXTERNALS = {"numpy", "scipy", "numba"}
+
+#: Module cycles in files of other work in progress, allowed until they are broken. Do not add.
+KNOWN_MODULE_CYCLES = [
+    {"qpath.cli", "qpath.cli.bench", "qpath.cli.robot"},  # cli/__init__ <-> its command modules
+]
+
+
+def _lint_imports() -> list[str]:
+    exe = Path(sys.executable).with_name("lint-imports")
+    if exe.exists():
+        return [str(exe)]
+    found = shutil.which("lint-imports")
+    if found is None:
+        pytest.fail(
+            "lint-imports is not installed: install the test extras (pip install -e '.[test]')"
+        )
+    return [found]
+
+
+@pytest.fixture(scope="module")
+def graph() -> grimp.ImportGraph:
+    return grimp.build_graph("qpath", include_external_packages=True)
+
+
+def cycles(edges: Mapping[str, Iterable[str]]) -> list[set[str]]:
+    """The strongly connected components of more than one node (iterative Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[set[str]] = []
+    for root in edges:
+        if root in index:
+            continue
+        work = [(root, iter(edges.get(root, ())))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is None:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
+                if low[node] == index[node]:
+                    component = set()
+                    while True:
+                        member = stack.pop()
+                        on_stack.discard(member)
+                        component.add(member)
+                        if member == node:
+                            break
+                    if len(component) > 1:
+                        found.append(component)
+            elif child not in index:
+                index[child] = low[child] = len(index)
+                stack.append(child)
+                on_stack.add(child)
+                work.append((child, iter(edges.get(child, ()))))
+            elif child in on_stack:
+                low[node] = min(low[node], index[child])
+    return found
+
+
+def _module_edges(graph: grimp.ImportGraph) -> dict[str, set[str]]:
+    return {
+        module: {
+            m for m in graph.find_modules_directly_imported_by(module) if m.startswith("qpath")
+        }
+        for module in graph.modules
+        if module.startswith("qpath")
+    }
+
+
+def _package(module: str) -> str:
+    return ".".join(module.split(".")[:2])
+
+
+def test_cycle_finder_finds_a_cycle_and_only_cycles():
+    assert cycles({"a": ["b"], "b": ["c"], "c": ["a"], "d": ["a"]}) == [{"a", "b", "c"}]
+    assert cycles({"a": ["b"], "b": [], "c": ["a", "b"]}) == []
+
+
+def test_import_linter_contracts_are_kept():
+    proc = subprocess.run(
+        [*_lint_imports(), "--no-cache"], cwd=ROOT, capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_no_import_cycle_between_modules(graph):
+    found = [c for c in cycles(_module_edges(graph)) if c not in KNOWN_MODULE_CYCLES]
+    assert found == [], f"import cycles between modules: {found}"
+
+
+def test_no_import_cycle_between_packages(graph):
+    packages: dict[str, set[str]] = {}
+    for module, imported in _module_edges(graph).items():
+        source = _package(module)
+        packages.setdefault(source, set()).update(
+            _package(m) for m in imported if _package(m) != source
+        )
+    assert cycles(packages) == [], f"import cycles between packages: {cycles(packages)}"
+
+
+def test_core_imports_only_numpy_scipy_numba_and_the_standard_library(graph):
+    allowed = CORE_EXTERNALS | set(sys.stdlib_module_names)
+    used = {
+        (module, imported)
+        for module in graph.modules
+        if any(module == core or module.startswith(core + ".") for core in CORE)
+        for imported in graph.find_modules_directly_imported_by(module)
+        if not imported.startswith("qpath") and imported.split(".")[0] not in allowed
+    }
+    assert used == set()
