@@ -14,7 +14,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+import os
 
 __all__ = [
     "CellError",
@@ -47,7 +47,7 @@ class MapFormatError(InputError):
         self,
         reason: str,
         *,
-        path: str | Path | None = None,
+        path: str | os.PathLike[str] | None = None,
         line: int | None = None,
         column: int | None = None,
     ) -> None:

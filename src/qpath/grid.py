@@ -21,7 +21,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
@@ -185,9 +185,11 @@ class Grid:
             object.__setattr__(self, name, cell)
 
     @classmethod
-    def empty(cls, height: int, width: int, **kw: Cell | None) -> Grid:
+    def empty(
+        cls, height: int, width: int, *, start: Cell | None = None, goal: Cell | None = None
+    ) -> Grid:
         """An obstacle-free ``height`` x ``width`` map."""
-        return cls(np.zeros((height, width), dtype=bool), **kw)
+        return cls(np.zeros((height, width), dtype=bool), start=start, goal=goal)
 
     @classmethod
     def from_rows(cls, rows: list[str]) -> Grid:
@@ -251,9 +253,9 @@ class Grid:
             raise CellError("no goal: the map has no G and none was given")
         return self.parse_cell(start, what="start"), self.parse_cell(goal, what="goal")
 
-    def replace(self, **changes) -> Grid:
+    def replace(self, **changes: Any) -> Grid:
         """A copy with some of ``blocked``, ``start``, ``goal`` changed."""
-        values = {"blocked": self.blocked, "start": self.start, "goal": self.goal}
+        values: dict[str, Any] = {"blocked": self.blocked, "start": self.start, "goal": self.goal}
         values.update(changes)
         return Grid(**values)
 
@@ -328,8 +330,8 @@ def _transitions(blocked: np.ndarray, corner_cutting: bool) -> Transitions:
     padded[1:-1, 1:-1] = blocked
     rows, cols = np.arange(height), np.arange(width)
     nodes = np.arange(blocked.size, dtype=np.int64).reshape(height, width)
-    next_node = np.empty((height, width, 8), dtype=np.int64)
-    outcome = np.empty((height, width, 8), dtype=np.int8)
+    next_cells = np.empty((height, width, 8), dtype=np.int64)
+    outcomes = np.empty((height, width, 8), dtype=np.int8)
 
     def shifted(dr: int, dc: int) -> np.ndarray:  # padded[r + dr, c + dc] for every cell (r, c)
         return padded[1 + dr : 1 + dr + height, 1 + dc : 1 + dc + width]
@@ -342,10 +344,10 @@ def _transitions(blocked: np.ndarray, corner_cutting: bool) -> Transitions:
         if dr and dc and not corner_cutting:
             hit = hit | shifted(0, dc) | shifted(dr, 0)
         code = np.where(outside, HIT_WALL, np.where(hit, HIT_OBSTACLE, MOVED))
-        outcome[:, :, m] = code
-        next_node[:, :, m] = np.where(code == MOVED, nodes + (dr * width + dc), nodes)
-    next_node = next_node.reshape(blocked.size, 8)
-    outcome = outcome.reshape(blocked.size, 8)
+        outcomes[:, :, m] = code
+        next_cells[:, :, m] = np.where(code == MOVED, nodes + (dr * width + dc), nodes)
+    next_node = next_cells.reshape(blocked.size, 8)
+    outcome = outcomes.reshape(blocked.size, 8)
     next_node.flags.writeable = False
     outcome.flags.writeable = False
     return Transitions(next_node, outcome)

@@ -18,7 +18,7 @@ import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 from matplotlib import colormaps
@@ -103,7 +103,7 @@ def plot_map(
         fig = Figure(figsize=_map_figsize(grid.shape), layout="constrained")
         ax = fig.add_subplot()
     else:
-        fig = ax.get_figure(root=True)
+        fig = _figure(ax)
 
     if q is not None and values == "heat":
         _draw_heat(ax, grid, q)
@@ -207,12 +207,17 @@ def _draw_cells(ax: Axes, grid: Grid) -> None:
     )
 
 
+def _figure(ax: Axes) -> Figure:
+    """The figure ``ax`` is drawn in (an Axes always belongs to one)."""
+    return cast(Figure, ax.get_figure(root=True))
+
+
 def _draw_heat(ax: Axes, grid: Grid, q: np.ndarray) -> None:
     best = q.max(axis=1).reshape(grid.shape)
     heat = np.ma.masked_array(best, mask=grid.blocked)
     cmap = colormaps["viridis"].with_extremes(bad=_BLOCKED)
     image = ax.imshow(heat, cmap=cmap, interpolation="nearest", zorder=0)
-    ax.get_figure(root=True).colorbar(image, ax=ax, label="max Q", shrink=0.8)
+    _figure(ax).colorbar(image, ax=ax, label="max Q", shrink=0.8)
 
 
 def _draw_cell_lines(ax: Axes, shape: tuple[int, int]) -> None:

@@ -86,8 +86,12 @@ def observe(
     corner_cutting: bool = False,
 ) -> int:
     """The state number of the robot's readings in ``variant``."""
-    variant = get_variant(variant)
     values = readings(grid, cell, heading, goal, last_outcome, corner_cutting=corner_cutting)
+    return _encode(get_variant(variant), values)
+
+
+def _encode(variant: Variant, values: dict[str, int]) -> int:
+    """The state number of ``values`` (all readings) in ``variant``."""
     return variant.encode(**{name: values[name] for name in variant.feature_names})
 
 
@@ -194,6 +198,7 @@ class RobotNav(gymnasium.Env):
                 raise InputError(f"unknown reward {key!r}; known: {', '.join(self.rewards)}")
             self.rewards[key] = float(value)
         self.grid = grid
+        self._goal: Cell = grid.goal
         self.variant = get_variant(variant)
         self.corner_cutting = bool(corner_cutting)
         if max_episode_steps is None:
@@ -210,26 +215,21 @@ class RobotNav(gymnasium.Env):
         self.elapsed_steps = 0
         self._done = False
 
-    def _info(self) -> dict[str, Any]:
-        assert self.cell is not None
+    def _observe(self) -> tuple[int, dict[str, Any]]:
+        """The state number and the info dict of the robot now (one reading of the sensors)."""
+        assert self.cell is not None  # reset() has placed the robot
         values = readings(
-            self.grid, self.cell, self.heading, self.grid.goal, self.last_outcome,
+            self.grid, self.cell, self.heading, self._goal, self.last_outcome,
             corner_cutting=self.corner_cutting,
         )  # fmt: skip
-        return {
+        info = {
             "cell": self.cell,
             "heading": self.heading,
             "bearing": values["bearing"],
             "hit_wall": bool(values["hit_wall"]),
             "hit_obstacle": bool(values["hit_obstacle"]),
         }
-
-    def _state(self) -> int:
-        assert self.cell is not None
-        return observe(
-            self.variant, self.grid, self.cell, self.heading, self.grid.goal, self.last_outcome,
-            corner_cutting=self.corner_cutting,
-        )  # fmt: skip
+        return _encode(self.variant, values), info
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -241,11 +241,11 @@ class RobotNav(gymnasium.Env):
             cell = self.grid.start
         elif isinstance(start, str) and start.strip().lower() == "random":
             free = np.flatnonzero(~self.grid.blocked.ravel())
-            free = free[free != self.grid.node(self.grid.goal)]
+            free = free[free != self.grid.node(self._goal)]
             cell = self.grid.cell(int(free[self.np_random.integers(free.size)]))
         else:
             cell = self.grid.parse_cell(start, what="start")
-            if cell == self.grid.goal:
+            if cell == self._goal:
                 raise CellError(f"start {cell} is the goal")
         heading = options.get("heading", 0)
         if isinstance(heading, str) and heading.strip().lower() == "random":
@@ -259,7 +259,7 @@ class RobotNav(gymnasium.Env):
         self.last_outcome = MOVED
         self.elapsed_steps = 0
         self._done = False
-        return self._state(), self._info()
+        return self._observe()
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
         if self.cell is None or self._done:
@@ -272,7 +272,7 @@ class RobotNav(gymnasium.Env):
             raise InputError(
                 f"an action is 0..5 ({', '.join(a.name for a in Action)}), got {action}"
             )
-        goal = self.grid.goal
+        goal = self._goal
         heading, direction = apply_action(self.heading, int(action))
         cell, outcome = self.grid.move(self.cell, direction, corner_cutting=self.corner_cutting)
         length = 0.0
@@ -292,9 +292,9 @@ class RobotNav(gymnasium.Env):
         self.elapsed_steps += 1
         truncated = not terminated and self.elapsed_steps >= self.max_episode_steps
         self._done = terminated or truncated
-        info = self._info()
+        state, info = self._observe()
         info["length"] = length
-        return self._state(), float(reward), bool(terminated), bool(truncated), info
+        return state, float(reward), bool(terminated), bool(truncated), info
 
     def render(self) -> str | None:
         if self.render_mode is None:

@@ -262,7 +262,7 @@ def _command(op: str, value: int, diagonal: bool, config: MotionConfig, ramp) ->
     return Command(op, value, diagonal, left, right, seconds, firmware_us(steps, config, ramp))
 
 
-def _direction(a: Cell, b: Cell) -> int:
+def _direction(a: tuple[int, ...], b: tuple[int, ...]) -> int:
     delta = (b[0] - a[0], b[1] - a[1])
     for move, (dr, dc) in enumerate(MOVE_DELTAS):
         if (int(dr), int(dc)) == delta:

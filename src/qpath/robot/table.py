@@ -36,6 +36,7 @@ import os
 import struct
 import zlib
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -62,7 +63,7 @@ _HEAD = struct.Struct("<4sBBHBBBBHHf")  # bytes 0..19
 _CRC = struct.Struct("<I")
 HEADER_SIZE = _HEAD.size + _CRC.size  # 24
 _LIMITS = {1: (-127, 127), 2: (-32767, 32767)}
-_DTYPES = {1: np.dtype("<i1"), 2: np.dtype("<i2")}
+_DTYPES: dict[int, np.dtype[Any]] = {1: np.dtype("<i1"), 2: np.dtype("<i2")}
 
 
 def quantise(q_values: np.ndarray, value_bytes: int = 1) -> tuple[np.ndarray, float]:
