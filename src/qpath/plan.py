@@ -26,7 +26,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from .errors import CellError, NoPathError
-from .grid import MOVED, Cell, Grid, Metric, check_metric, move_costs
+from .grid import MOVED, Cell, CellLike, Grid, Metric, check_metric, move_costs
 
 __all__ = ["PathResult", "astar_path", "cost_to_goal", "path_cost", "shortest_path"]
 
@@ -60,10 +60,21 @@ def _no_path(grid: Grid, start: Cell, goal: Cell) -> NoPathError:
     )
 
 
+def _path_result(
+    grid: Grid, pred: np.ndarray, s: int, t: int, cost: float, metric: Metric
+) -> PathResult:
+    """The path from node ``s`` to node ``t``, walked back through the predecessors ``pred``."""
+    nodes = [t]
+    while nodes[-1] != s:
+        nodes.append(int(pred[nodes[-1]]))
+    nodes.reverse()
+    return PathResult([grid.cell(n) for n in nodes], nodes, cost, metric)
+
+
 def shortest_path(
     grid: Grid,
-    start: Cell | None = None,
-    goal: Cell | None = None,
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
     *,
     metric: Metric = "octile",
     corner_cutting: bool = False,
@@ -80,16 +91,12 @@ def shortest_path(
     dist, pred = dijkstra(_graph(grid, metric, corner_cutting), indices=s, return_predecessors=True)
     if not np.isfinite(dist[t]):
         raise _no_path(grid, start, goal)
-    nodes = [t]
-    while nodes[-1] != s:
-        nodes.append(int(pred[nodes[-1]]))
-    nodes.reverse()
-    return PathResult([grid.cell(n) for n in nodes], nodes, float(dist[t]), metric)
+    return _path_result(grid, pred, s, t, float(dist[t]), metric)
 
 
 def cost_to_goal(
     grid: Grid,
-    goal: Cell | None = None,
+    goal: CellLike | None = None,
     *,
     metric: Metric = "octile",
     corner_cutting: bool = False,
@@ -119,8 +126,8 @@ def path_cost(path: list[Cell], *, metric: Metric = "octile") -> float:
 
 def astar_path(
     grid: Grid,
-    start: Cell | None = None,
-    goal: Cell | None = None,
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
     *,
     metric: Metric = "octile",
     corner_cutting: bool = False,
@@ -138,11 +145,7 @@ def astar_path(
     )
     if not np.isfinite(cost):
         raise _no_path(grid, start, goal)
-    nodes = [t]
-    while nodes[-1] != s:
-        nodes.append(int(pred[nodes[-1]]))
-    nodes.reverse()
-    return PathResult([grid.cell(n) for n in nodes], nodes, float(cost), metric)
+    return _path_result(grid, pred, s, t, float(cost), metric)
 
 
 @nb.njit(cache=True)

@@ -491,16 +491,21 @@ def _run(cmd: list[str], *, cwd: Path, timeout: float = 60.0) -> subprocess.Comp
     return proc
 
 
+def _write_sources(table: RobotTable, folder: Path, *, target: str) -> None:
+    """Write the C export (``qpath_robot.h`` and ``.c``) and the self-test for ``target``."""
+    header, source = c_sources(table)
+    (folder / "qpath_robot.h").write_text(header)
+    (folder / "qpath_robot.c").write_text(source)
+    (folder / "selftest.c").write_text(selftest_source(table, target=target))
+
+
 def build_host(table: RobotTable, folder: str | os.PathLike[str], *, cc: str | None = None) -> Path:
     """Compile the C export and its host self-test with ``gcc`` (``-std=c99 -Wall -Werror``)."""
     folder = Path(folder)
     compiler = cc or shutil.which("gcc") or shutil.which("cc")
     if compiler is None:
         raise InputError("no C compiler (gcc) found")
-    header, source = c_sources(table)
-    (folder / "qpath_robot.h").write_text(header)
-    (folder / "qpath_robot.c").write_text(source)
-    (folder / "selftest.c").write_text(selftest_source(table, target="host"))
+    _write_sources(table, folder, target="host")
     exe = folder / "selftest"
     _run(
         [compiler, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(exe),
@@ -535,10 +540,7 @@ def build_mcs51(table: RobotTable, folder: str | os.PathLike[str]) -> Mcs51Build
     sdcc = shutil.which("sdcc")
     if sdcc is None:
         raise InputError("sdcc is not installed (Debian: apt-get install sdcc sdcc-ucsim)")
-    header, source = c_sources(table)
-    (folder / "qpath_robot.h").write_text(header)
-    (folder / "qpath_robot.c").write_text(source)
-    (folder / "selftest.c").write_text(selftest_source(table, target="s51"))
+    _write_sources(table, folder, target="s51")
     flags = ["-mmcs51", "--model-small", "--std-c99"]
     _run([sdcc, *flags, "-c", "qpath_robot.c"], cwd=folder)
     _run(
