@@ -650,3 +650,24 @@ def test_benchmark_scenarios_start_and_goal_are_free_cells_of_their_map(name):
     assert not grid.blocked[starts[:, 0], starts[:, 1]].any()
     assert not grid.blocked[goals[:, 0], goals[:, 1]].any()
     assert [s.index for s in scenarios] == list(range(len(scenarios)))
+
+
+def test_maps_package_reexports_the_names_of_its_modules():
+    from qpath.maps import _read_text, _text, ascii, files, generators, jsonmap, movingai, scen
+
+    assert _read_text is _text._read_text  # qpath.learn.demo reads demonstrations with it
+    modules = (ascii, files, generators, jsonmap, movingai, scen)
+    for module in modules:
+        for name in module.__all__:
+            assert getattr(maps, name) is getattr(module, name), (module.__name__, name)
+    assert set(maps.__all__) == {n for m in modules for n in m.__all__} | {
+        "MAX_FILE_BYTES",
+        "MAX_SIDE",
+    }
+
+
+def test_grid_from_rows_reads_rows_as_the_ascii_reader_does():
+    rows = ["; a comment", "S.#", "", "..G"]
+    assert Grid.from_rows(rows) == parse_ascii("\n".join(rows))
+    with pytest.raises(MapFormatError, match=r"^2:3: unknown character 'x'"):
+        Grid.from_rows(["...", "..x"])

@@ -36,8 +36,9 @@ ENV_ID = "qpath/GridNav-v0"
 RewardModel = Literal["paper", "cost"]
 REWARD_MODELS: tuple[RewardModel, ...] = ("paper", "cost")
 
+Colour = tuple[int, int, int]
 #: Colours of the ``rgb_array`` rendering (RGB, 0..255).
-_COLOURS = {
+_COLOURS: dict[str, Colour] = {
     "free": (238, 238, 232),
     "blocked": (45, 45, 52),
     "start": (70, 130, 220),
@@ -363,13 +364,15 @@ def _draw_cell_lines(image: np.ndarray, pixels: int) -> None:
     image[line & free] = _COLOURS["line"]
 
 
-def _fill_cell(image: np.ndarray, cell: Cell, pixels: int, colour, *, inset: int = 0) -> None:
+def _fill_cell(
+    image: np.ndarray, cell: Cell, pixels: int, colour: Colour, *, inset: int = 0
+) -> None:
     top, left = cell[0] * pixels + inset, cell[1] * pixels + inset
     size = pixels - 2 * inset
     image[top : top + size, left : left + size] = colour
 
 
-def _draw_disc(image: np.ndarray, cell: Cell, pixels: int, colour) -> None:
+def _draw_disc(image: np.ndarray, cell: Cell, pixels: int, colour: Colour) -> None:
     if pixels < 4:
         _fill_cell(image, cell, pixels, colour)
         return

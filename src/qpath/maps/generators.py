@@ -273,7 +273,7 @@ def generate(
     *,
     density: float | None = None,
     seed: Seed = None,
-    **options,
+    **options: Any,
 ) -> Grid:
     """Generate a map of ``kind`` ``'random'``, ``'maze'`` or ``'rooms'``.
 

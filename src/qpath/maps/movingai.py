@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -83,7 +84,7 @@ def _movingai_header(lines: Sequence[str], path: PathLike | None) -> tuple[int, 
     raise MapFormatError("header without a 'map' line", path=path, line=len(lines) or None)
 
 
-def _header_value(key: str, text: str, **where) -> int | str:
+def _header_value(key: str, text: str, **where: Any) -> int | str:
     """A checked header value: the type, or a side within 1..MAX_SIDE."""
     if key == "type":
         if text.lower() != "octile":

@@ -12,6 +12,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from ..errors import MapFormatError
 from ..grid import MAX_SIDE, Cell, Grid, _lines
@@ -134,7 +135,7 @@ def _scen_line(text: str, index: int, *, path: PathLike, line: int) -> Scenario:
     )
 
 
-def _scen_number(name: str, text: str, **where) -> int | float:
+def _scen_number(name: str, text: str, **where: Any) -> int | float:
     """A non-negative number field: ``optimal`` is a float, the others integers."""
     if name == "optimal":
         try:
@@ -191,7 +192,7 @@ def load_scenarios(scen_path: PathLike) -> tuple[Grid, list[Scenario]]:
     return grid, [scenario for _, scenario in numbered]
 
 
-def _check_scenario(grid: Grid, scenario: Scenario, map_path: Path, **where) -> None:
+def _check_scenario(grid: Grid, scenario: Scenario, map_path: Path, **where: Any) -> None:
     if (scenario.width, scenario.height) != (grid.width, grid.height):
         raise MapFormatError(
             f"scenario declares a {scenario.width}x{scenario.height} map (width x height) but "

@@ -28,6 +28,7 @@ import re
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,7 +57,7 @@ IRAM_LIMIT = 256
 STACK_RESERVE = 24
 
 
-def _c_array(values, per_line: int = 12, width: int = 4) -> str:
+def _c_array(values: Iterable[int], per_line: int = 12, width: int = 4) -> str:
     items = [f"{int(v):>{width}}" for v in values]
     lines = [", ".join(items[i : i + per_line]) for i in range(0, len(items), per_line)]
     return ",\n    ".join(lines)

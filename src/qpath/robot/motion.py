@@ -251,7 +251,9 @@ class MotionPlan:
         }
 
 
-def _command(op: str, value: int, diagonal: bool, config: MotionConfig, ramp) -> Command:
+def _command(
+    op: str, value: int, diagonal: bool, config: MotionConfig, ramp: Sequence[int] | None
+) -> Command:
     if op == "rotate":
         steps = config.rotate_steps(value)
         left, right = (steps, -steps) if value > 0 else (-steps, steps)

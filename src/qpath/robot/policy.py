@@ -40,11 +40,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, Protocol
 
 import numpy as np
 
 from ..errors import InputError
+from .variants import Variant
 
 __all__ = [
     "MODES",
@@ -207,6 +208,20 @@ def decide(row: Sequence[int], policy: RuntimePolicy, rng: Xorshift16) -> int:
     raise AssertionError("unreachable: the threshold is below the total weight")
 
 
+class TableLike(Protocol):
+    """What a :class:`RobotPolicy` reads of its :class:`~qpath.robot.table.RobotTable` (named by
+    this protocol because :mod:`qpath.robot.table` imports this module)."""
+
+    @property
+    def variant(self) -> Variant: ...
+    @property
+    def values(self) -> np.ndarray: ...
+    @property
+    def policy(self) -> RuntimePolicy: ...
+    @property
+    def seed(self) -> int: ...
+
+
 class RobotPolicy:
     """A table plus its run-time policy and PRNG: what the robot's firmware does, in Python.
 
@@ -218,7 +233,9 @@ class RobotPolicy:
     0
     """
 
-    def __init__(self, table, *, seed: int | None = None, runtime: RuntimePolicy | None = None):
+    def __init__(
+        self, table: TableLike, *, seed: int | None = None, runtime: RuntimePolicy | None = None
+    ) -> None:
         self.table = table
         self.runtime = table.policy if runtime is None else runtime
         self.rng = Xorshift16(table.seed if seed is None else seed)
