@@ -398,6 +398,7 @@ def test_make_without_arguments_is_the_papers_8x8_example():
     assert env.unwrapped.grid == read_map(PAPER_ROOT / "paper-8x8.txt")
     assert env.reset(seed=0) == (50, {"cell": (6, 2)})
     assert env.unwrapped.grid.goal == (0, 6) and not env.unwrapped.grid.blocked.any()
+    check_env(GridNav(), skip_render_check=True)
 
 
 @pytest.mark.parametrize("form", ["str-path", "path", "rows", "tuple-rows", "grid", "grid-keyword"])
