@@ -1,10 +1,10 @@
 """Gymnasium environment ``qpath/RobotNav-v0``: the paper's robot with its egocentric state.
 
->>> import gymnasium
->>> from qpath.grid import Grid
->>> from qpath.robot.env import ROBOT_ENV_ID, register
->>> register()
->>> env = gymnasium.make(ROBOT_ENV_ID, grid=Grid.empty(5, 5, start=(4, 0), goal=(0, 4)))
+``import qpath`` registers it by entry point; with no arguments it is the paper's 8x8 example,
+``map=`` takes a map file, ASCII rows or a :class:`~qpath.grid.Grid`.
+
+>>> import gymnasium, qpath
+>>> env = gymnasium.make("qpath/RobotNav-v0", map=Grid.empty(5, 5, start=(4, 0), goal=(0, 4)))
 >>> state, info = env.reset(seed=0)
 >>> info["heading"], info["bearing"], state
 (0, 0, 0)
@@ -16,7 +16,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -25,6 +25,7 @@ from gymnasium.error import ResetNeeded
 
 from ..errors import CellError, InputError
 from ..grid import HIT_OBSTACLE, HIT_WALL, MOVE_DELTAS, MOVED, Cell, Grid
+from ..maps import MapSource, env_grid
 from .actions import N_ACTIONS, N_HEADINGS, Action, apply_action, bearing4
 from .variants import RELATIVE_DIRECTIONS, Variant, bearing8, get_variant
 
@@ -35,7 +36,10 @@ ROBOT_ENV_ID = "qpath/RobotNav-v0"
 
 
 def register() -> None:
-    """Register ``qpath/RobotNav-v0`` with Gymnasium; calling it again does nothing."""
+    """Register ``qpath/RobotNav-v0`` with Gymnasium; calling it again does nothing.
+
+    ``import qpath`` already registers it by entry point, without importing this module.
+    """
     if ROBOT_ENV_ID not in gymnasium.registry:
         gymnasium.register(id=ROBOT_ENV_ID, entry_point="qpath.robot.env:RobotNav")
 
@@ -82,8 +86,12 @@ def observe(
     corner_cutting: bool = False,
 ) -> int:
     """The state number of the robot's readings in ``variant``."""
-    variant = get_variant(variant)
     values = readings(grid, cell, heading, goal, last_outcome, corner_cutting=corner_cutting)
+    return _encode(get_variant(variant), values)
+
+
+def _encode(variant: Variant, values: dict[str, int]) -> int:
+    """The state number of ``values`` (all readings) in ``variant``."""
     return variant.encode(**{name: values[name] for name in variant.feature_names})
 
 
@@ -132,17 +140,36 @@ class RobotNav(gymnasium.Env):
     ``step`` also ``"length"`` (cells travelled by this action: 0, 1 or sqrt 2).
 
     ## Arguments
-    ``grid``, ``variant`` (``"paper"`` default, or ``"sensors"``), ``corner_cutting``,
-    ``rewards`` (a dict overriding some of the defaults above), ``max_episode_steps``,
-    ``render_mode`` (``None`` or ``"ansi"``).
+    - ``map``: the map, which must have a start and a goal: a map file path (``str`` or path,
+      read with :func:`qpath.maps.read_map`), a list of ASCII row strings or a
+      :class:`~qpath.grid.Grid`. Default: the paper's 8x8 example (start (6, 2), goal (0, 6)).
+    - ``grid``: the map as a :class:`~qpath.grid.Grid` (the older keyword; not with ``map``).
+    - ``variant``: the state variant, ``"paper"`` (default) or ``"sensors"``.
+    - ``corner_cutting``: allow a diagonal move past a blocked orthogonal neighbour.
+    - ``rewards``: a dict overriding some of the defaults above.
+    - ``max_episode_steps``: see Episode End.
+    - ``render_mode``: ``None`` or ``"ansi"`` (the map with the robot as an arrow, or ``R`` on a
+      diagonal heading).
+
+    ```python
+    import gymnasium, qpath
+    env = gymnasium.make("qpath/RobotNav-v0")  # the paper's 8x8 example
+    env = gymnasium.make("qpath/RobotNav-v0", map="examples/paper-10x10.txt", variant="sensors")
+    ```
+
+    ## Version History
+    - v0: initial version (``map=`` and the default 8x8 map were added without changing the
+      dynamics).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi"], "render_fps": 4}
+    # gymnasium.Env declares metadata an instance attribute, hence no ClassVar
+    metadata: dict[str, Any] = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012
 
     def __init__(
         self,
-        grid: Grid,
+        map: MapSource | None = None,
         *,
+        grid: Grid | None = None,
         variant: str | Variant = "paper",
         corner_cutting: bool = False,
         rewards: dict[str, float] | None = None,
@@ -151,8 +178,7 @@ class RobotNav(gymnasium.Env):
     ) -> None:
         from .train import TrainConfig
 
-        if not isinstance(grid, Grid):
-            raise InputError(f"grid must be a qpath.grid.Grid, got {type(grid).__name__}")
+        grid = env_grid(map, grid)
         if grid.start is None or grid.goal is None:
             raise InputError("the map needs a start (S) and a goal (G)")
         if grid.start == grid.goal:
@@ -172,6 +198,7 @@ class RobotNav(gymnasium.Env):
                 raise InputError(f"unknown reward {key!r}; known: {', '.join(self.rewards)}")
             self.rewards[key] = float(value)
         self.grid = grid
+        self._goal: Cell = grid.goal
         self.variant = get_variant(variant)
         self.corner_cutting = bool(corner_cutting)
         if max_episode_steps is None:
@@ -188,26 +215,21 @@ class RobotNav(gymnasium.Env):
         self.elapsed_steps = 0
         self._done = False
 
-    def _info(self) -> dict[str, Any]:
-        assert self.cell is not None
+    def _observe(self) -> tuple[int, dict[str, Any]]:
+        """The state number and the info dict of the robot now (one reading of the sensors)."""
+        assert self.cell is not None  # reset() has placed the robot
         values = readings(
-            self.grid, self.cell, self.heading, self.grid.goal, self.last_outcome,
+            self.grid, self.cell, self.heading, self._goal, self.last_outcome,
             corner_cutting=self.corner_cutting,
         )  # fmt: skip
-        return {
+        info = {
             "cell": self.cell,
             "heading": self.heading,
             "bearing": values["bearing"],
             "hit_wall": bool(values["hit_wall"]),
             "hit_obstacle": bool(values["hit_obstacle"]),
         }
-
-    def _state(self) -> int:
-        assert self.cell is not None
-        return observe(
-            self.variant, self.grid, self.cell, self.heading, self.grid.goal, self.last_outcome,
-            corner_cutting=self.corner_cutting,
-        )  # fmt: skip
+        return _encode(self.variant, values), info
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -219,11 +241,11 @@ class RobotNav(gymnasium.Env):
             cell = self.grid.start
         elif isinstance(start, str) and start.strip().lower() == "random":
             free = np.flatnonzero(~self.grid.blocked.ravel())
-            free = free[free != self.grid.node(self.grid.goal)]
+            free = free[free != self.grid.node(self._goal)]
             cell = self.grid.cell(int(free[self.np_random.integers(free.size)]))
         else:
             cell = self.grid.parse_cell(start, what="start")
-            if cell == self.grid.goal:
+            if cell == self._goal:
                 raise CellError(f"start {cell} is the goal")
         heading = options.get("heading", 0)
         if isinstance(heading, str) and heading.strip().lower() == "random":
@@ -237,7 +259,7 @@ class RobotNav(gymnasium.Env):
         self.last_outcome = MOVED
         self.elapsed_steps = 0
         self._done = False
-        return self._state(), self._info()
+        return self._observe()
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
         if self.cell is None or self._done:
@@ -250,7 +272,7 @@ class RobotNav(gymnasium.Env):
             raise InputError(
                 f"an action is 0..5 ({', '.join(a.name for a in Action)}), got {action}"
             )
-        goal = self.grid.goal
+        goal = self._goal
         heading, direction = apply_action(self.heading, int(action))
         cell, outcome = self.grid.move(self.cell, direction, corner_cutting=self.corner_cutting)
         length = 0.0
@@ -270,9 +292,9 @@ class RobotNav(gymnasium.Env):
         self.elapsed_steps += 1
         truncated = not terminated and self.elapsed_steps >= self.max_episode_steps
         self._done = terminated or truncated
-        info = self._info()
+        state, info = self._observe()
         info["length"] = length
-        return self._state(), float(reward), bool(terminated), bool(truncated), info
+        return state, float(reward), bool(terminated), bool(truncated), info
 
     def render(self) -> str | None:
         if self.render_mode is None:
