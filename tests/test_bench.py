@@ -21,6 +21,7 @@ from qpath.bench import (
     scenario_seed,
     summarize,
 )
+from qpath.errors import InputError
 from qpath.maps import load_scenarios
 from qpath.plan import path_cost
 
@@ -143,14 +144,14 @@ def test_a_longer_path_is_suboptimal_and_an_illegal_one_invalid(den201d, monkeyp
         path = [*result.path, result.path[-2], result.path[-1]]
         return _Fake(path, path_cost(path), True)
 
-    monkeypatch.setattr(bench, "_train", detour)
+    monkeypatch.setattr(bench.worker, "_train", detour)
     (row,) = run_bench([den201d], solvers=["dyna"], sample=1, workers=1).rows
     assert not row["optimal"] and row["reason"] == "suboptimal"
 
     def teleport(grid, task):
         return _Fake([task.start, task.goal], 1.0, True)
 
-    monkeypatch.setattr(bench, "_train", teleport)
+    monkeypatch.setattr(bench.worker, "_train", teleport)
     (row,) = run_bench([den201d], solvers=["dyna"], sample=1, workers=1).rows
     assert not row["optimal"] and row["reason"] == "invalid_path"
 
@@ -170,7 +171,7 @@ def test_a_failing_scenario_is_a_row_with_its_reason(den201d, monkeypatch):
             raise RuntimeError("kernel exploded")
         return _Fake([task.start], 0.0, False, stop_reason="time_limit")
 
-    monkeypatch.setattr(bench, "_train", flaky)
+    monkeypatch.setattr(bench.worker, "_train", flaky)
     rows = run_bench([den201d], solvers=["dyna"], sample=2, workers=1).rows
     assert [r["reason"] for r in rows] == ["error: RuntimeError: kernel exploded", "time_limit"]
     assert rows[0]["stop_reason"] == "error" and rows[0]["cost"] is None
@@ -182,8 +183,8 @@ def test_a_solver_that_overruns_its_time_limit_is_stopped_and_a_row(den201d, mon
         while True:
             pass
 
-    monkeypatch.setattr(bench, "_train", stall)
-    monkeypatch.setattr(bench, "_hard_limit", lambda time_limit: 0.05)
+    monkeypatch.setattr(bench.worker, "_train", stall)
+    monkeypatch.setattr(bench.worker, "_hard_limit", lambda time_limit: 0.05)
     (row,) = run_bench([den201d], solvers=["dyna"], sample=1, workers=1, time_limit=0.01).rows
     assert row["reason"] == "time_limit" and row["stop_reason"] == "time_limit"
     assert 0.05 <= row["seconds"] < 5 and row["time_limit"] == 0.01
@@ -199,7 +200,9 @@ class _KillsItsWorker:
 def test_a_scenario_whose_worker_dies_is_a_row_and_spares_the_others(den201d):
     (chunk,) = bench.make_tasks([den201d], ["referee"], sample=2)
     good, doomed = chunk.tasks
-    rows = list(bench._run_local([(chunk.blocked, [good]), (_KillsItsWorker(), [doomed])], 2))
+    rows = list(
+        bench.backends.run_local([(chunk.blocked, [good]), (_KillsItsWorker(), [doomed])], 2)
+    )
     by_index = {row["index"]: row for row in rows}
     assert len(rows) == 2 and set(by_index) == {good.index, doomed.index}
     assert by_index[good.index]["optimal"]
@@ -265,7 +268,7 @@ def test_resume_with_another_time_limit_is_refused_and_keeps_the_file(
 def test_out_of_another_kind_is_refused(den201d, tmp_path):
     out = tmp_path / "other.csv"
     out.write_text("a,b,c\n1,2,3\n")
-    with pytest.raises(bench.InputError, match="columns"):
+    with pytest.raises(InputError, match="columns"):
         run_bench([den201d], solvers=["referee"], sample=1, workers=1, out=out)
 
 
@@ -313,7 +316,7 @@ def test_bench_json_has_rows_and_summary(capsys, den201d):
 
 
 def test_bench_command_exits_1_when_a_row_is_not_optimal(capsys, den201d, monkeypatch):
-    monkeypatch.setattr(bench, "_train", lambda grid, task: _Fake([task.start], 0.0, False))
+    monkeypatch.setattr(bench.worker, "_train", lambda grid, task: _Fake([task.start], 0.0, False))
     code, out, _ = run(capsys, den201d, "--solver", "dyna", "--sample", "2", "--workers", "1")
     assert code == 1
     assert "not optimal (2)" in out and "not_reached" in out
