@@ -322,7 +322,7 @@ def test_bench_command_exits_1_when_a_row_is_not_optimal(capsys, den201d, monkey
     assert "not optimal (2)" in out and "not_reached" in out
 
 
-def test_progress_bar_is_drawn_on_a_terminal(capsys, den201d, monkeypatch):
+def test_progress_bar_is_drawn_on_a_terminal_only(capsys, den201d, monkeypatch):
     class Terminal(io.StringIO):
         def isatty(self):
             return True
@@ -332,7 +332,12 @@ def test_progress_bar_is_drawn_on_a_terminal(capsys, den201d, monkeypatch):
     code = bench_main(den201d, "--solver", "referee", "--sample", "3", "--workers", "1")
     assert code == 0
     drawn = terminal.getvalue()
-    assert "\rbench [" in drawn and "3/3" in drawn and drawn.endswith("\n")
+    assert "\rbench:" in drawn and "3/3" in drawn and "0 not optimal" in drawn
+    assert drawn.endswith("\n")
+    pipe = io.StringIO()
+    monkeypatch.setattr("sys.stderr", pipe)
+    assert bench_main(den201d, "--solver", "referee", "--sample", "3", "--workers", "1") == 0
+    assert pipe.getvalue() == ""
 
 
 @pytest.mark.parametrize(

@@ -8,13 +8,14 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import time
 from collections.abc import Sequence
-from typing import TextIO
+from typing import TYPE_CHECKING
 
-from . import _formatter
+from .common import add_command, print_json, progress_bar
+
+if TYPE_CHECKING:
+    from tqdm.auto import tqdm
 
 __all__ = ["add_bench_parser", "format_summary", "main"]
 
@@ -43,17 +44,18 @@ def _learner_names() -> str:
     return ", ".join(["referee", *LEARNERS]) + f"; default: {DEFAULT_LEARNER}"
 
 
-def add_bench_parser(subparsers) -> argparse.ArgumentParser:
+def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add ``bench`` to ``subparsers`` (of ``qpath``'s parser); returns the new parser."""
     from ..bench import BACKENDS, DEFAULT_TIME_LIMIT
 
-    p = subparsers.add_parser(
+    p = add_command(
+        subparsers,
         "bench",
         help="run the referee and learners on Moving AI scenario files",
         description="Run solvers on the scenarios of Moving AI .scen files, check every path "
         "against the exact referee, and print a summary per map and solver.",
         epilog=BENCH_EPILOG,
-        formatter_class=_formatter,
+        run=run_bench_command,
     )
     p.add_argument("scen", nargs="*", metavar="SCEN", help="Moving AI .scen file(s)")
     p.add_argument(
@@ -88,7 +90,7 @@ def add_bench_parser(subparsers) -> argparse.ArgumentParser:
         "to resume",
     )
     p.add_argument("--json", action="store_true", help="print rows and summary as one JSON object")
-    p.set_defaults(run=run_bench_command, scen_after_solver=[], bench_parser=p)
+    p.set_defaults(scen_after_solver=[], bench_parser=p)
     return p
 
 
@@ -112,7 +114,7 @@ def run_bench_command(args: argparse.Namespace) -> int:
     scen = [*args.scen, *args.scen_after_solver]
     if not scen:
         args.bench_parser.error("the following arguments are required: SCEN")
-    bar = _ProgressBar(sys.stderr) if _is_tty(sys.stderr) else None
+    bar = _BenchProgress()
     try:
         result = run_bench(
             scen,
@@ -127,10 +129,9 @@ def run_bench_command(args: argparse.Namespace) -> int:
             progress=bar,
         )
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     if args.json:
-        print(json.dumps(result.to_json()))
+        print_json(result.to_json())
     else:
         print(format_summary(result.summary), end="")
         _print_failures(result.rows)
@@ -139,13 +140,6 @@ def run_bench_command(args: argparse.Namespace) -> int:
         optimal = sum(bool(r["optimal"]) for r in result.rows)
         print(f"{len(result.rows)} rows{where}, {done} run now: {optimal} optimal")
     return 0 if all(r["optimal"] for r in result.rows) else 1
-
-
-def _is_tty(stream: TextIO) -> bool:
-    try:
-        return stream.isatty()
-    except (AttributeError, ValueError):
-        return False
 
 
 def _number(value: float | None, digits: int = 1) -> str:
@@ -200,49 +194,31 @@ def _print_failures(rows: Sequence[dict], limit: int = 20) -> None:
     print()
 
 
-class _ProgressBar:
-    """A one-line progress bar on a terminal: rows done, rows not optimal, elapsed, time left."""
+class _BenchProgress:
+    """``progress(done, total, row)`` of :func:`qpath.bench.run_bench` as a tqdm bar: rows done
+    (those resumed from ``--out`` included), rows not optimal, elapsed and time left. Shown on a
+    terminal only."""
 
-    def __init__(self, stream: TextIO, width: int = 24) -> None:
-        self.stream = stream
-        self.width = width
-        self.started = time.monotonic()
-        self.first = 0
+    def __init__(self) -> None:
+        self.bar: tqdm | None = None
         self.bad = 0
-        self.last = 0.0
-        self.shown = False
 
     def __call__(self, done: int, total: int, row: dict | None) -> None:
         if row is None:
-            self.first = done
-        elif not row["optimal"]:
-            self.bad += 1
-        now = time.monotonic()
-        if row is not None and done < total and now - self.last < 0.1:
+            self.bar = progress_bar(
+                desc="bench", total=total, initial=done, unit=" rows", postfix="0 not optimal"
+            )
             return
-        self.last = now
-        elapsed = now - self.started
-        new = done - self.first
-        left = "?" if new == 0 else _clock(elapsed / new * (total - done))
-        filled = self.width if total == 0 else self.width * done // total
-        bar = "#" * filled + "." * (self.width - filled)
-        self.stream.write(
-            f"\rbench [{bar}] {done}/{total}  {self.bad} not optimal  "
-            f"{_clock(elapsed)} elapsed, ~{left} left \x1b[K"
-        )
-        self.stream.flush()
-        self.shown = True
+        if self.bar is None:
+            return
+        if not row["optimal"]:
+            self.bad += 1
+            self.bar.set_postfix_str(f"{self.bad} not optimal", refresh=False)
+        self.bar.update(done - self.bar.n)
 
     def close(self) -> None:
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
-def _clock(seconds: float) -> str:
-    minutes, secs = divmod(int(seconds), 60)
-    hours, minutes = divmod(minutes, 60)
-    return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
+        if self.bar is not None:
+            self.bar.close()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -8,14 +8,25 @@ and exits 2) or :class:`qpath.errors.NoPathError` (exit 1).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
-from ..grid import Grid
-from . import _endpoints, _formatter
+from ..grid import Cell, Grid
+from .common import (
+    add_command,
+    add_endpoint_options,
+    add_json_option,
+    endpoints,
+    print_json,
+)
+
+if TYPE_CHECKING:
+    from ..robot.motion import MotionConfig
+    from ..robot.policy import RuntimePolicy
+    from ..robot.table import RobotTable
 
 __all__ = ["add_robot_parser"]
 
@@ -72,28 +83,29 @@ example:
   qpath robot actions --json"""
 
 
-def add_robot_parser(subparsers) -> argparse.ArgumentParser:
+def add_robot_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``robot`` command (train / eval / export / motion / actions) to ``subparsers``."""
     from ..robot.motion import DEFAULT_MOTOR
     from ..robot.variants import VARIANTS
 
-    robot = subparsers.add_parser(
+    robot = add_command(
+        subparsers,
         "robot",
         help="the paper's compact robot table: train, eval, export, motion",
         description="Train, evaluate and export the robot's compact egocentric table (the "
         "paper's 128 states x 6 actions), and plan its stepper motions.",
         epilog=ROBOT_EPILOG,
-        formatter_class=_formatter,
     )
     robot.set_defaults(run=lambda args: _help(robot))
     sub = robot.add_subparsers(dest="robot_command", metavar="ACTION", parser_class=type(robot))
 
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "train",
         help="learn a table over generated maps",
         description="Learn the robot table over a curriculum of generated maps and write it.",
         epilog=TRAIN_EPILOG,
-        formatter_class=_formatter,
+        run=_cmd_train,
     )
     p.add_argument("--variant", default="paper", choices=list(VARIANTS), help="state variant")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -105,15 +117,15 @@ def add_robot_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--int16", action="store_true", help="store int16 values (default int8)")
     p.add_argument("-o", "--output", required=True, metavar="TABLE", help="table file to write")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(run=_cmd_train)
+    add_json_option(p)
 
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "eval",
         help="success, path length and collisions on unseen maps",
         description="Run a table on maps it has never seen and compare with the referee.",
         epilog=EVAL_EPILOG,
-        formatter_class=_formatter,
+        run=_cmd_eval,
     )
     p.add_argument("table", metavar="TABLE", help="robot table file (.bin)")
     p.add_argument("maps", metavar="MAPS", nargs="*", help="map files (default: generated maps)")
@@ -123,25 +135,25 @@ def add_robot_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of maps and PRNG runs (0)")
     _add_runtime_option(p)
     p.add_argument("--corner-cutting", action="store_true", help="allow corner cutting")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(run=_cmd_eval)
+    add_json_option(p)
 
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "export",
         help="write the table as binary, C (8051) or JSON",
         description="Check a table file and write it as binary, as C (header + source for an "
         "8051) or as JSON (for the web page).",
         epilog=EXPORT_EPILOG,
-        formatter_class=_formatter,
+        run=_cmd_export,
     )
     p.add_argument("table", metavar="TABLE", help="robot table file (.bin)")
     p.add_argument("--format", required=True, choices=["bin", "c", "json"], help="output format")
     p.add_argument("-o", "--output", required=True, metavar="PATH", help="file to write")
     _add_runtime_option(p)
     _add_motion_options(p)
-    p.set_defaults(run=_cmd_export)
 
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "motion",
         help="stepper commands, step counts and navigation time of a path",
         description="Turn a path into robot commands (rotate k x 45 degrees, advance 1 or sqrt 2 "
@@ -149,30 +161,28 @@ def add_robot_parser(subparsers) -> argparse.ArgumentParser:
         "path is the referee's optimal path of MAP, the greedy path of a POLICY (.npz, with "
         "--map), or a robot TABLE's run on MAP (--table).",
         epilog=MOTION_EPILOG.format(motor=DEFAULT_MOTOR),
-        formatter_class=_formatter,
+        run=_cmd_motion,
     )
     p.add_argument("source", metavar="MAP|POLICY", help="map file, or a .npz policy file")
     p.add_argument("--map", metavar="MAP", help="the map of a POLICY file")
     p.add_argument("--table", metavar="TABLE", help="drive with this robot table on MAP")
     p.add_argument("--seed", type=int, default=0, help="PRNG seed of a --table run (0: table's)")
-    p.add_argument("--start", metavar="CELL", help="start cell (default: the map's S)")
-    p.add_argument("--goal", metavar="CELL", help="goal cell (default: the map's G)")
+    add_endpoint_options(p)
     p.add_argument("--heading", default="N", help="initial heading, N..NW or 0..7 (N)")
     p.add_argument("--corner-cutting", action="store_true", help="allow corner cutting")
     p.add_argument("--no-merge", action="store_true", help="one advance command per move")
     _add_motion_options(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(run=_cmd_motion)
+    add_json_option(p)
 
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "actions",
         help="the action table shared by Python, C and the web page",
         description="Print the robot's action table (what each action does to heading and cell).",
         epilog=ACTIONS_EPILOG,
-        formatter_class=_formatter,
+        run=_cmd_actions,
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(run=_cmd_actions)
+    add_json_option(p)
     return robot
 
 
@@ -189,39 +199,40 @@ def _add_runtime_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+#: The motion options: MotionConfig field, type, metavar, help (formatted with the default).
+_MOTION_OPTIONS: tuple[tuple[str, type, str, str], ...] = (
+    ("cell_size", float, "M", "grid cell side in metres ({})"),
+    ("wheel_diameter", float, "M", "wheel diameter in metres ({})"),
+    ("wheel_base", float, "M", "distance between the wheels in metres ({})"),
+    ("steps_per_rev", int, "N", "motor steps per wheel turn ({}, half-steps)"),
+    ("max_step_rate", float, "HZ", "top step rate in steps/s ({:g})"),
+    ("accel", float, "STEPS_PER_S2", "acceleration in steps/s^2 ({:g})"),
+)
+
+
 def _add_motion_options(p: argparse.ArgumentParser) -> None:
     from ..robot.motion import MotionConfig
 
-    d = MotionConfig()
+    defaults = MotionConfig()
     g = p.add_argument_group("robot geometry and motors (defaults: 28BYJ-48 class stepper)")
-    g.add_argument("--cell-size", type=float, default=d.cell_size, metavar="M",
-                   help=f"grid cell side in metres ({d.cell_size})")  # fmt: skip
-    g.add_argument("--wheel-diameter", type=float, default=d.wheel_diameter, metavar="M",
-                   help=f"wheel diameter in metres ({d.wheel_diameter})")  # fmt: skip
-    g.add_argument("--wheel-base", type=float, default=d.wheel_base, metavar="M",
-                   help=f"distance between the wheels in metres ({d.wheel_base})")  # fmt: skip
-    g.add_argument("--steps-per-rev", type=int, default=d.steps_per_rev, metavar="N",
-                   help=f"motor steps per wheel turn ({d.steps_per_rev}, half-steps)")  # fmt: skip
-    g.add_argument("--max-step-rate", type=float, default=d.max_step_rate, metavar="HZ",
-                   help=f"top step rate in steps/s ({d.max_step_rate:g})")  # fmt: skip
-    g.add_argument("--accel", type=float, default=d.accel, metavar="STEPS_PER_S2",
-                   help=f"acceleration in steps/s^2 ({d.accel:g})")  # fmt: skip
+    for name, kind, metavar, text in _MOTION_OPTIONS:
+        default = getattr(defaults, name)
+        g.add_argument(
+            "--" + name.replace("_", "-"),
+            type=kind,
+            default=default,
+            metavar=metavar,
+            help=text.format(default),
+        )
 
 
-def _motion_config(args: argparse.Namespace):
+def _motion_config(args: argparse.Namespace) -> MotionConfig:
     from ..robot.motion import MotionConfig
 
-    return MotionConfig(
-        cell_size=args.cell_size,
-        wheel_diameter=args.wheel_diameter,
-        wheel_base=args.wheel_base,
-        steps_per_rev=args.steps_per_rev,
-        max_step_rate=args.max_step_rate,
-        accel=args.accel,
-    )
+    return MotionConfig(**{name: getattr(args, name) for name, *_ in _MOTION_OPTIONS})
 
 
-def _runtime(text: str | None, table):
+def _runtime(text: str | None, table: RobotTable) -> RuntimePolicy:
     from ..robot.policy import RuntimePolicy
 
     if text is None:
@@ -246,17 +257,7 @@ def _runtime(text: str | None, table):
 
 
 def _print_json(obj: object) -> None:
-    print(json.dumps(obj, allow_nan=False, default=_json_default))
-
-
-def _json_default(value):
-    import numpy as np
-
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.floating):
-        return float(value)
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+    print_json(obj, allow_nan=False)
 
 
 def _finite(x: float) -> float | None:
@@ -341,7 +342,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             if grid.start is None or grid.goal is None:
                 raise InputError(f"{path}: the map needs a start (S) and a goal (G)")
             grids.append(grid)
-        source = {"files": list(args.maps)}
+        source: dict[str, Any] = {"files": list(args.maps)}
     else:
         height, width = parse_size(args.size)
         if not 0.0 <= args.density < 1.0:
@@ -449,14 +450,14 @@ def _cmd_motion(args: argparse.Namespace) -> int:
             raise InputError("--table drives on a MAP, not on a POLICY file")
         if not args.map:
             raise InputError("a POLICY file needs its map: give --map MAP")
-        grid = _endpoints(read_map(args.map), args)
+        grid = endpoints(read_map(args.map), args)
         path = _policy_path(args.source, grid)
         plan = plan_path(path, heading=heading, config=config, merge=merge)
         what = f"greedy path of policy {args.source}"
     else:
         if args.map:
             raise InputError("--map is for a POLICY (.npz) file; MAP is the first argument here")
-        grid = _endpoints(read_map(args.source), args)
+        grid = endpoints(read_map(args.source), args)
         if args.table:
             path, moves, extra = _table_run(args, grid, heading)
             plan = plan_moves(moves, heading=heading, config=config, merge=merge)
@@ -489,7 +490,7 @@ def _cmd_motion(args: argparse.Namespace) -> int:
     return 0
 
 
-def _policy_path(path: str, grid: Grid):
+def _policy_path(path: str, grid: Grid) -> list[Cell]:
     """The greedy path of a ``qpath solve --save`` policy file on its map."""
     from ..learn.policy import load_policy
 
@@ -500,7 +501,9 @@ def _policy_path(path: str, grid: Grid):
     return result.path
 
 
-def _table_run(args: argparse.Namespace, grid: Grid, heading: int):
+def _table_run(
+    args: argparse.Namespace, grid: Grid, heading: int
+) -> tuple[list[Cell], list[tuple[int, int]], dict[str, Any]]:
     import numpy as np
 
     from ..robot import kernels
@@ -511,13 +514,14 @@ def _table_run(args: argparse.Namespace, grid: Grid, heading: int):
     table = read_table(args.table)
     variant = table.variant
     policy = table.policy
+    (start_row, start_col), (goal_row, goal_col) = grid.endpoints()
     max_steps = STEP_FACTOR * (grid.height + grid.width)
     trace = np.zeros((max_steps + 1, 4), dtype=np.int64)
     seed = args.seed or table.seed
     if not 0 < seed <= 0xFFFF:
         raise InputError(f"--seed must be in 1..65535 for a table run, got {seed}")
     reached, steps, length, walls, obstacles, _ = kernels.run_table(
-        grid.blocked, grid.start[0], grid.start[1], grid.goal[0], grid.goal[1], heading,
+        grid.blocked, start_row, start_col, goal_row, goal_col, heading,
         np.ascontiguousarray(table.values, dtype=np.int64), variant.codes, variant.sizes,
         policy.mode_code, policy.param, policy.lut, seed, max_steps, args.corner_cutting, trace,
     )  # fmt: skip

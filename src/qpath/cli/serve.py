@@ -1,6 +1,6 @@
 """``qpath serve``: the web app on a local port (FastAPI + uvicorn, the ``qpath[web]`` extra).
 
-The lead's :mod:`qpath.cli` adds the command with :func:`add_serve_parser`; nothing here imports
+The :mod:`qpath.cli` parser adds the command with :func:`add_serve_parser`; nothing here imports
 FastAPI until the command runs, so ``qpath --help`` works without the extra.
 """
 
@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
+from .common import add_command, run_handler
 
 __all__ = ["add_serve_parser", "serve"]
 
@@ -26,17 +27,16 @@ The page is at /, the API documentation at /docs. Bind to 127.0.0.1 (the default
 machine's network is trusted: the server has no accounts."""
 
 
-def add_serve_parser(subparsers) -> argparse.ArgumentParser:
+def add_serve_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``serve`` command to the ``qpath`` subparsers; returns its parser."""
-    p = subparsers.add_parser(
+    p = add_command(
+        subparsers,
         "serve",
         help="the web page: map editor, live training, saved runs",
         description="Serve the qpath web page and its JSON API (needs the web extra: "
         "pip install 'qpath[web]').",
         epilog=SERVE_EPILOG,
-        formatter_class=lambda prog: argparse.RawDescriptionHelpFormatter(
-            prog, max_help_position=32
-        ),
+        run=serve,
     )
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     p.add_argument("--port", default="8000", help="TCP port, 1..65535 (default 8000)")
@@ -58,7 +58,6 @@ def add_serve_parser(subparsers) -> argparse.ArgumentParser:
         default="warning",
         help="server log level (default warning; info logs every request)",
     )
-    p.set_defaults(run=serve)
     return p
 
 
@@ -157,11 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     add_serve_parser(sub)
     args = parser.parse_args(["serve", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return serve(args)
-    except InputError as exc:
-        print(f"qpath: error: {exc}", file=sys.stderr)
-        return 2
+    return run_handler(serve, args)
 
 
 if __name__ == "__main__":

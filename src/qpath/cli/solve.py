@@ -1,0 +1,292 @@
+"""``qpath solve`` (train a learner on a map, check its path against the referee) and
+``qpath show`` (the greedy path of a saved policy)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..grid import Cell, Grid
+from .common import (
+    add_command,
+    add_json_option,
+    add_map_options,
+    cell_json,
+    endpoints,
+    load_map,
+    print_drawing,
+    print_json,
+    progress_bar,
+)
+
+if TYPE_CHECKING:
+    from ..learn import Demonstration, TrainingResult
+
+__all__ = ["add_show_parser", "add_solve_parser", "run_show", "run_solve"]
+
+SOLVE_EPILOG = """\
+examples:
+  qpath solve examples/paper-8x8.txt
+  qpath solve examples/paper-10x10.txt --learner q --alpha 0.99 --gamma 0.9 --init random
+  qpath solve examples/paper-10x10.txt --metric steps --seed 3 --json
+  qpath solve examples/paper-8x8.txt --save policy.npz --plot path.png
+  qpath solve examples/paper-10x10.txt --learner q --init random \
+      --demo-path "30 20 11 12 13 24 35 36 37 38 39"
+  qpath solve examples/paper-10x10.txt --learner q --init random \
+      --demo examples/paper-10x10-demo.txt
+
+A demonstration (--demo FILE: one cell a line, node number or row,col, '#' comments, or a JSON
+list of cells; --demo-path "CELL CELL ...") is a path from the start to the goal shown to the
+learner: it is checked on the map, then seeds the learner and shapes its reward (qpath.learn.demo).
+
+The learned path is checked against the exact referee (qpath plan). --plot FILE.png writes the
+map with the learned path (green) over the optimal one, and FILE-rewards.png the reward curve
+over episodes and over wall time."""
+
+SHOW_EPILOG = """\
+examples:
+  qpath solve examples/paper-8x8.txt --save policy.npz
+  qpath show policy.npz
+  qpath show policy.npz --map examples/paper-8x8.txt --plot policy.png"""
+
+
+def add_solve_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``solve`` to the ``qpath`` subparsers; returns its parser."""
+    p = add_command(
+        subparsers,
+        "solve",
+        help="learn the shortest path with Q-learning",
+        description="Train a learner on the map, print the learned path and check it "
+        "against the exact referee.",
+        epilog=SOLVE_EPILOG,
+        run=run_solve,
+    )
+    p.add_argument("map", metavar="MAP", help="map file (.txt ASCII, .map Moving AI, .json)")
+    add_map_options(p)
+    _add_learner_options(p)
+    p.add_argument("--save", metavar="FILE.npz", help="save the learned policy")
+    p.add_argument("--plot", metavar="FILE.png", help="write figures (.png, .svg or .pdf)")
+    g = p.add_argument_group("demonstrations (repeatable)")
+    g.add_argument(
+        "--demo", action="append", default=[], metavar="FILE", help="a demonstration file"
+    )
+    g.add_argument(
+        "--demo-path",
+        action="append",
+        default=[],
+        metavar="CELLS",
+        help='a demonstration given inline: "50 42 34 ..." or "6,2 5,2 ..."',
+    )
+    return p
+
+
+def add_show_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``show`` to the ``qpath`` subparsers; returns its parser."""
+    p = add_command(
+        subparsers,
+        "show",
+        help="show a saved policy's greedy path",
+        description="Load a policy saved by 'qpath solve --save' and show its greedy path.",
+        epilog=SHOW_EPILOG,
+        run=run_show,
+    )
+    p.add_argument("policy", metavar="FILE.npz")
+    p.add_argument("--map", metavar="MAP", help="check the policy against this map file")
+    p.add_argument("--plot", metavar="FILE.png", help="write the map with the greedy path")
+    add_json_option(p)
+    return p
+
+
+def _add_learner_options(p: argparse.ArgumentParser) -> None:
+    from ..learn import DEFAULT_LEARNER, LEARNERS
+
+    g = p.add_argument_group("learner")
+    g.add_argument(
+        "--learner",
+        choices=list(LEARNERS),
+        default=DEFAULT_LEARNER,
+        help=f"learning method (default: {DEFAULT_LEARNER}; q is the paper's)",
+    )
+    g.add_argument("--exploration", choices=["boltzmann", "epsilon"], help="action selection")
+    g.add_argument("--alpha", type=float, metavar="A", help="learning rate (paper: 0.99)")
+    g.add_argument("--gamma", type=float, metavar="G", help="discount (paper: 0.9)")
+    g.add_argument("--temperature", type=float, metavar="T", help="Boltzmann temperature")
+    g.add_argument("--epsilon", type=float, metavar="E", help="epsilon-greedy rate")
+    g.add_argument("--init", choices=["zero", "random", "heuristic"], help="Q-table start")
+    g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    g.add_argument("--max-episodes", type=int, metavar="N", help="stop after N episodes")
+    g.add_argument("--time-limit", type=float, metavar="S", help="stop after S seconds")
+
+
+class _TrainingProgress:
+    """``progress(episodes, env_steps, seconds)`` of :func:`qpath.learn.train` as a tqdm bar
+    (on a terminal only, and only once training has taken a second)."""
+
+    def __init__(self, label: str) -> None:
+        self.bar = progress_bar(desc=label, unit=" episodes", delay=1.0)
+
+    def __call__(self, episodes: int, env_steps: int, seconds: float) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"{env_steps:,} env steps", refresh=False)
+            self.bar.update(episodes - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _training_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The learner options given on the command line (the learner's defaults for the rest)."""
+    names = ("exploration", "alpha", "gamma", "temperature", "epsilon", "init", "max_episodes")
+    kwargs = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
+    if args.time_limit is not None:
+        kwargs["time_limit"] = args.time_limit
+    return kwargs
+
+
+def run_solve(args: argparse.Namespace) -> int:
+    """The handler of ``qpath solve``: 0 when the greedy path reaches the goal, else 1."""
+    from ..learn import train
+    from ..plan import shortest_path
+
+    grid = endpoints(load_map(args.map), args)
+    demos = _read_demos(grid, args)
+    optimal = shortest_path(grid, metric=args.metric, corner_cutting=args.corner_cutting)
+    progress = _TrainingProgress(f"training {args.learner}")
+    try:
+        result = train(
+            grid,
+            learner=args.learner,
+            metric=args.metric,
+            corner_cutting=args.corner_cutting,
+            seed=args.seed,
+            progress=progress,
+            demos=demos or None,
+            **_training_kwargs(args),
+        )
+    finally:
+        progress.close()
+    is_optimal = result.reached_goal and _same_cost(result.cost, optimal.cost)
+    if args.save:
+        from ..learn.policy import save_policy
+
+        save_policy(args.save, result, grid)
+    if args.plot:
+        _write_solve_figures(args.plot, grid, result, optimal.path)
+    if args.json:
+        start, goal = grid.endpoints()
+        print_json(
+            {
+                "map": args.map,
+                "learner": result.learner,
+                "path": [cell_json(c) for c in result.path],
+                "nodes": list(result.nodes),
+                "cost": result.cost,
+                "optimal_cost": optimal.cost,
+                "optimal": is_optimal,
+                "reached_goal": result.reached_goal,
+                "converged": result.converged,
+                "stop_reason": result.stop_reason,
+                "episodes": result.episodes,
+                "env_steps": result.env_steps,
+                "train_seconds": result.train_seconds,
+                "metric": args.metric,
+                "corner_cutting": args.corner_cutting,
+                "start": cell_json(start),
+                "goal": cell_json(goal),
+                "settings": result.settings,
+                "demos": [d.summary() for d in demos],
+            }
+        )
+        return 0 if result.reached_goal else 1
+    episodes = _plural(result.episodes, "episode")
+    print(
+        f"learner: {result.learner} ({result.stop_reason} after {episodes}, "
+        f"{result.env_steps:,} env steps, {_duration(result.train_seconds)})"
+    )
+    for d in demos:
+        print(f"demonstration {d.source}: {d.steps} moves, cost {d.cost(args.metric):.6g}")
+    print(f"path (nodes): {' '.join(map(str, result.nodes))}")
+    if result.reached_goal:
+        verdict = "yes" if is_optimal else "NO"
+        print(f"cost: {result.cost:.6g}, optimal cost: {optimal.cost:.6g}, optimal: {verdict}")
+    else:
+        print(f"the greedy path does not reach the goal (optimal cost: {optimal.cost:.6g})")
+    print_drawing(grid, result.path)
+    return 0 if result.reached_goal else 1
+
+
+def _read_demos(grid: Grid, args: argparse.Namespace) -> list[Demonstration]:
+    """The demonstrations of --demo FILE / --demo-path CELLS, checked on the map (InputError)."""
+    from ..learn import demo_from_cells, read_demo
+
+    rule = {"corner_cutting": args.corner_cutting}
+    demos = [read_demo(path, grid, **rule) for path in args.demo]
+    for index, cells in enumerate(args.demo_path, start=1):
+        name = "--demo-path" if len(args.demo_path) == 1 else f"--demo-path #{index}"
+        demos.append(demo_from_cells(cells, grid, source=name, **rule))
+    return demos
+
+
+def _plural(count: int, word: str) -> str:
+    return f"{count} {word}" + ("" if count == 1 else "s")
+
+
+def _same_cost(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * max(1.0, abs(b))
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.0f} µs"
+    if seconds < 1.0:
+        return f"{seconds * 1e3:.1f} ms"
+    return f"{seconds:.2f} s"
+
+
+def _write_solve_figures(
+    target: str, grid: Grid, result: TrainingResult, optimal_path: list[Cell]
+) -> None:
+    from ..plots import plot_map, plot_rewards, save_figure
+
+    path = Path(target)
+    save_figure(
+        plot_map(grid, path=result.path, optimal_path=optimal_path, q_table=result.q_table), path
+    )
+    rewards = path.with_name(f"{path.stem}-rewards{path.suffix}")
+    save_figure(plot_rewards(result.episode_returns, result.episode_seconds), rewards)
+    print(f"wrote {path} and {rewards}", file=sys.stderr)
+
+
+def run_show(args: argparse.Namespace) -> int:
+    """The handler of ``qpath show``: 0 when the greedy path reaches the goal, else 1."""
+    from ..learn.policy import load_policy
+
+    grid = load_map(args.map) if args.map else None
+    policy = load_policy(args.policy, grid=grid)
+    grid = policy.grid if grid is None else grid.replace(start=policy.start, goal=policy.goal)
+    walk = policy.greedy_path(grid)
+    if args.plot:
+        from ..plots import plot_map, save_figure
+
+        save_figure(plot_map(grid, path=walk.path, q_table=policy.q_table), args.plot)
+    if args.json:
+        print_json(
+            {
+                "policy": args.policy,
+                "learner": policy.learner,
+                "metric": policy.metric,
+                "path": [cell_json(c) for c in walk.path],
+                "nodes": walk.nodes,
+                "cost": walk.cost,
+                "reached_goal": walk.reached_goal,
+            }
+        )
+        return 0 if walk.reached_goal else 1
+    print(f"policy: {args.policy} ({policy.learner}, {policy.metric})")
+    print(f"path (nodes): {' '.join(map(str, walk.nodes))}")
+    print(f"cost: {walk.cost:.6g}" + ("" if walk.reached_goal else " (does not reach the goal)"))
+    print_drawing(grid, walk.path)
+    return 0 if walk.reached_goal else 1
