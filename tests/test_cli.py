@@ -7,7 +7,9 @@ import math
 
 import pytest
 
+from qpath.bench import sample_indices
 from qpath.cli import main
+from qpath.maps import load_scenarios
 
 from .conftest import EXAMPLES, movingai_file
 
@@ -52,6 +54,15 @@ def test_plan_checks_a_movingai_scen_file(capsys):
     code, out, err = run(capsys, "plan", str(scen), "--sample", "15")
     assert code == 0, err
     assert "15 of 15 scenarios match" in out
+
+
+def test_plan_sample_picks_the_scenarios_bench_sample_picks(capsys):
+    scen = movingai_file("den201d.map.scen")
+    code, out, err = run(capsys, "plan", str(scen), "--sample", "7", "--json")
+    assert code == 0, err
+    _, scenarios = load_scenarios(scen)
+    indices = [row["index"] for row in json.loads(out)["rows"]]
+    assert indices == sample_indices(len(scenarios), 7)
 
 
 def test_gen_writes_a_map_that_plan_reads(capsys, tmp_path):

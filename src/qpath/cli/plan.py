@@ -84,16 +84,14 @@ def run_plan(args: argparse.Namespace) -> int:
 
 def _plan_scenarios(args: argparse.Namespace) -> int:
     """``qpath plan FILE.scen``: referee against the scenario file's optimal lengths."""
-    from ..bench import matches_scen
+    from ..bench import matches_scen, sample_indices
     from ..maps import load_scenarios
     from ..plan import shortest_path
 
     grid, scenarios = load_scenarios(args.map)
-    if args.sample is not None:
-        if args.sample < 1:
-            raise InputError("--sample must be at least 1")
-        step = max(1, len(scenarios) // args.sample)
-        scenarios = scenarios[::step][: args.sample]
+    if args.sample is not None and args.sample < 1:
+        raise InputError("--sample must be at least 1")
+    scenarios = [scenarios[i] for i in sample_indices(len(scenarios), args.sample)]
     rows: list[dict[str, Any]] = []
     bad = 0
     for sc in scenarios:
