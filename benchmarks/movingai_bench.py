@@ -205,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         f"Made by `python benchmarks/movingai_bench.py --sample {args.sample} "
         f"--workers {args.workers}`; each table below is the `qpath bench` run printed with it.",
         "",
-        "Definitions (see `qpath.bench`): a row is *optimal* when the solver's path is legal "
+        "Definitions (see `docs/bench.md`): a row is *optimal* when the solver's path is legal "
         "(checked move by move on the map), as short as the exact referee's and equal to the "
         "`.scen` length within the file's precision (1e-3 relative or 0.006 absolute). "
         f"`--sample {args.sample}` takes {args.sample} evenly spaced scenarios per file (the "

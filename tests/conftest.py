@@ -51,3 +51,10 @@ def serve_in_thread(app) -> Iterator[str]:
     finally:
         server.should_exit = True
         thread.join(20)
+
+
+def bench_main(*argv: str) -> int:
+    """``qpath bench ARGV`` in-process; returns the exit code (output on stdout / stderr)."""
+    from qpath.cli import main
+
+    return main(["bench", *argv])

@@ -9,7 +9,7 @@ import os
 
 import pytest
 
-from qpath import bench, cli
+from qpath import bench
 from qpath.bench import (
     ROW_FIELDS,
     deterministic,
@@ -25,12 +25,7 @@ from qpath.errors import InputError
 from qpath.maps import load_scenarios
 from qpath.plan import path_cost
 
-from .conftest import movingai_file
-
-
-def bench_main(*argv: str) -> int:
-    """``qpath bench ARGV`` in-process."""
-    return cli.main(["bench", *argv])
+from .conftest import bench_main, movingai_file
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:

@@ -8,8 +8,7 @@ import pytest
 
 from qpath.bench import deterministic, read_rows, run_bench
 
-from .conftest import movingai_file
-from .test_bench import bench_main
+from .conftest import bench_main, movingai_file
 
 pytest.importorskip("ray", reason="the Ray backend needs ray (pip install 'qpath[ray]')")
 

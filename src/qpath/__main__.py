@@ -1,3 +1,5 @@
+"""``python -m qpath``: the ``qpath`` command."""
+
 import sys
 
 from .cli import main

@@ -14,7 +14,7 @@ and :mod:`~qpath.bench.runner` (:func:`run_bench`).
 
 from __future__ import annotations
 
-from .backends import BACKENDS, default_workers
+from .backends import BACKENDS, Backend, default_workers
 from .rows import (
     ROW_FIELDS,
     SUMMARY_TIMING_FIELDS,
@@ -46,6 +46,7 @@ __all__ = [
     "ROW_FIELDS",
     "SUMMARY_TIMING_FIELDS",
     "TIMING_FIELDS",
+    "Backend",
     "BenchResult",
     "MapTasks",
     "ProgressFn",

@@ -16,6 +16,8 @@ import time
 from collections.abc import Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from types import ModuleType
+from typing import Literal
 
 import numpy as np
 
@@ -25,6 +27,7 @@ from .worker import error_text, failed_row, run_chunk
 
 __all__ = [
     "BACKENDS",
+    "Backend",
     "Chunk",
     "default_workers",
     "execute",
@@ -33,7 +36,9 @@ __all__ = [
     "run_local",
 ]
 
-BACKENDS = ("local", "ray")
+#: Where a run's tasks run: ``local`` processes or a ``ray`` cluster.
+Backend = Literal["local", "ray"]
+BACKENDS: tuple[Backend, ...] = ("local", "ray")
 
 
 def default_workers() -> int:
@@ -162,7 +167,8 @@ def _pool_round(chunks: list[Chunk], workers: int, broken: list[Chunk]) -> Itera
                     process.terminate()
 
 
-def import_ray():
+def import_ray() -> ModuleType:
+    """The ``ray`` module, or :class:`~qpath.errors.InputError` saying how to install it."""
     try:
         import ray
     except ImportError:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
-from .backends import BACKENDS, default_workers, execute, import_ray, make_chunks
+from .backends import BACKENDS, Backend, default_workers, execute, import_ray, make_chunks
 from .rows import RowWriter, out_format, row_key
 from .summary import summarize
 from .tasks import DEFAULT_TIME_LIMIT, Task, available_solvers, default_solver, make_tasks
@@ -42,7 +42,15 @@ ProgressFn = Callable[[int, int, "dict | None"], None]
 
 
 def _check_options(
-    scen_paths, solvers, sample, seed, workers, backend, ray_address, time_limit, chunk_size
+    scen_paths: Sequence[str | os.PathLike],
+    solvers: Sequence[str],
+    sample: int | None,
+    seed: int,
+    workers: int | None,
+    backend: str,
+    ray_address: str | None,
+    time_limit: float | None,
+    chunk_size: int | None,
 ) -> tuple[list[str], int]:
     if isinstance(scen_paths, (str, os.PathLike)) or not scen_paths:
         raise InputError("give one or more .scen files")
@@ -80,7 +88,7 @@ def run_bench(
     sample: int | None = None,
     seed: int = 0,
     workers: int | None = None,
-    backend: str = "local",
+    backend: Backend = "local",
     ray_address: str | None = None,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     out: str | os.PathLike | None = None,

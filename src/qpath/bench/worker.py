@@ -247,7 +247,7 @@ def _alarm(seconds: float | None) -> Iterator[None]:
         yield
         return
 
-    def _fire(signum, frame):
+    def _fire(signum: int, frame: object) -> None:
         raise _HardTimeLimit
 
     previous = signal.signal(signal.SIGALRM, _fire)

@@ -98,9 +98,16 @@ class _SolverNames(argparse.Action):
     """``--solver NAME ...``, keeping .scen files that follow the names (``--solver referee dyna
     maps/den201d.map.scen``) as scenario files instead of reading them as solver names."""
 
-    def __call__(self, parser, namespace, values, option_string=None):
-        files = [v for v in values if v.lower().endswith(".scen")]
-        names = [v for v in values if not v.lower().endswith(".scen")]
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: str | Sequence[object] | None,
+        option_string: str | None = None,
+    ) -> None:
+        given = [str(v) for v in values or ()]  # nargs="+": a list of strings
+        files = [v for v in given if v.lower().endswith(".scen")]
+        names = [v for v in given if not v.lower().endswith(".scen")]
         if not names:
             parser.error(f"{option_string} needs a solver name before {files[0]}")
         namespace.solver = [*(namespace.solver or []), *names]
