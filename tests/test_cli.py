@@ -283,3 +283,24 @@ def test_bad_solve_option_is_named_with_exit_2(capsys, case):
 def test_solve_unreachable_goal_exits_1(capsys, tmp_path):
     code, _, err = run(capsys, "solve", write(tmp_path, "m.txt", "S.#.\n###.\n...G\n"))
     assert code == 1 and "no path from" in err
+
+
+def test_training_progress_is_drawn_on_a_terminal_only(capsys, monkeypatch):
+    import io
+
+    from qpath.cli import solve
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(solve, "_PROGRESS_DELAY", 0.0)
+    terminal = Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["solve", PAPER10, "--learner", "q", "--init", "random"]) == 0
+    drawn = terminal.getvalue()
+    assert "training q" in drawn and "episodes" in drawn and "env steps" in drawn
+    pipe = io.StringIO()
+    monkeypatch.setattr("sys.stderr", pipe)
+    assert main(["solve", PAPER10, "--learner", "q", "--init", "random"]) == 0
+    assert pipe.getvalue() == ""

@@ -120,12 +120,16 @@ def _add_learner_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--time-limit", type=float, metavar="S", help="stop after S seconds")
 
 
+#: Seconds of training before the progress bar appears.
+_PROGRESS_DELAY = 1.0
+
+
 class _TrainingProgress:
     """``progress(episodes, env_steps, seconds)`` of :func:`qpath.learn.train` as a tqdm bar
     (on a terminal only, and only once training has taken a second)."""
 
     def __init__(self, label: str) -> None:
-        self.bar = progress_bar(desc=label, unit=" episodes", delay=1.0)
+        self.bar = progress_bar(desc=label, unit=" episodes", delay=_PROGRESS_DELAY)
 
     def __call__(self, episodes: int, env_steps: int, seconds: float) -> None:
         if self.bar is not None:
