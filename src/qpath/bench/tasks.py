@@ -33,6 +33,7 @@ __all__ = [
     "default_solver",
     "make_tasks",
     "matches_scen",
+    "same_cost",
     "sample_indices",
     "scenario_seed",
 ]
@@ -42,6 +43,11 @@ REFEREE = "referee"
 
 #: Seconds a learner may train on one scenario before the row says ``time_limit``.
 DEFAULT_TIME_LIMIT = 60.0
+
+
+def same_cost(cost: float, optimal: float) -> bool:
+    """Equal path costs up to rounding (``1e-9`` relative): how a path is checked as optimal."""
+    return abs(cost - optimal) <= 1e-9 * max(1.0, abs(optimal))
 
 
 def matches_scen(cost: float, optimal: float) -> bool:

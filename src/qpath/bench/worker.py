@@ -23,7 +23,7 @@ from ..errors import NoPathError
 from ..grid import MOVE_DELTAS, MOVED, Cell, Grid
 from ..plan import path_cost, shortest_path
 from .rows import FLOAT_FIELDS
-from .tasks import REFEREE, Task, matches_scen
+from .tasks import REFEREE, Task, matches_scen, same_cost
 
 if TYPE_CHECKING:
     from ..learn import TrainingResult
@@ -180,7 +180,7 @@ def _check_path(grid: Grid, task: Task, path: list[Cell], cost: float) -> bool:
         landed, outcome = grid.move((int(here[0]), int(here[1])), move)
         if outcome != MOVED or landed != (int(there[0]), int(there[1])):
             return False
-    return abs(path_cost([(int(c[0]), int(c[1])) for c in path]) - cost) <= 1e-9 * max(1.0, cost)
+    return same_cost(path_cost([(int(c[0]), int(c[1])) for c in path]), cost)
 
 
 def _finish(row: dict, *, valid: bool = False, reason: str | None = None) -> dict:
@@ -196,10 +196,6 @@ def _finish(row: dict, *, valid: bool = False, reason: str | None = None) -> dic
     return row
 
 
-def _close(a: float, b: float) -> bool:
-    return abs(a - b) <= 1e-9 * max(1.0, abs(b))
-
-
 def _reason(row: dict, valid: bool) -> str | None:
     """Why a finished row is not optimal (``None`` if it is)."""
     stop = row["stop_reason"]
@@ -210,9 +206,9 @@ def _reason(row: dict, valid: bool) -> str | None:
         return stop if stop in _LEARNER_STOPS_AS_REASON else "not_reached"
     if ref is None:
         return "scen_mismatch"  # the referee finds no path where the .scen has one
-    if cost is None or (cost < ref and not _close(cost, ref)):
+    if cost is None or (cost < ref and not same_cost(cost, ref)):
         return "invalid_path"  # shorter than the exact optimum: not a legal path
-    if not _close(cost, ref):
+    if not same_cost(cost, ref):
         return stop if stop in _LEARNER_STOPS_AS_REASON else "suboptimal"
     if not matches_scen(cost, row["scen_optimal"]):
         return "scen_mismatch"

@@ -152,6 +152,7 @@ def _training_kwargs(args: argparse.Namespace) -> dict[str, Any]:
 
 def run_solve(args: argparse.Namespace) -> int:
     """The handler of ``qpath solve``: 0 when the greedy path reaches the goal, else 1."""
+    from ..bench import same_cost
     from ..learn import train
     from ..plan import shortest_path
 
@@ -172,7 +173,7 @@ def run_solve(args: argparse.Namespace) -> int:
         )
     finally:
         progress.close()
-    is_optimal = result.reached_goal and _same_cost(result.cost, optimal.cost)
+    is_optimal = result.reached_goal and same_cost(result.cost, optimal.cost)
     if args.save:
         from ..learn.policy import save_policy
 
@@ -236,10 +237,6 @@ def _read_demos(grid: Grid, args: argparse.Namespace) -> list[Demonstration]:
 
 def _plural(count: int, word: str) -> str:
     return f"{count} {word}" + ("" if count == 1 else "s")
-
-
-def _same_cost(a: float, b: float) -> bool:
-    return abs(a - b) <= 1e-9 * max(1.0, abs(b))
 
 
 def _duration(seconds: float) -> str:
