@@ -7,7 +7,9 @@ import math
 
 import pytest
 
+from qpath.bench import sample_indices
 from qpath.cli import main
+from qpath.maps import load_scenarios
 
 from .conftest import EXAMPLES, movingai_file
 
@@ -52,6 +54,15 @@ def test_plan_checks_a_movingai_scen_file(capsys):
     code, out, err = run(capsys, "plan", str(scen), "--sample", "15")
     assert code == 0, err
     assert "15 of 15 scenarios match" in out
+
+
+def test_plan_sample_picks_the_scenarios_bench_sample_picks(capsys):
+    scen = movingai_file("den201d.map.scen")
+    code, out, err = run(capsys, "plan", str(scen), "--sample", "7", "--json")
+    assert code == 0, err
+    _, scenarios = load_scenarios(scen)
+    indices = [row["index"] for row in json.loads(out)["rows"]]
+    assert indices == sample_indices(len(scenarios), 7)
 
 
 def test_gen_writes_a_map_that_plan_reads(capsys, tmp_path):
@@ -272,3 +283,24 @@ def test_bad_solve_option_is_named_with_exit_2(capsys, case):
 def test_solve_unreachable_goal_exits_1(capsys, tmp_path):
     code, _, err = run(capsys, "solve", write(tmp_path, "m.txt", "S.#.\n###.\n...G\n"))
     assert code == 1 and "no path from" in err
+
+
+def test_training_progress_is_drawn_on_a_terminal_only(capsys, monkeypatch):
+    import io
+
+    from qpath.cli import solve
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.setattr(solve, "_PROGRESS_DELAY", 0.0)
+    terminal = Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["solve", PAPER10, "--learner", "q", "--init", "random"]) == 0
+    drawn = terminal.getvalue()
+    assert "training q" in drawn and "episodes" in drawn and "env steps" in drawn
+    pipe = io.StringIO()
+    monkeypatch.setattr("sys.stderr", pipe)
+    assert main(["solve", PAPER10, "--learner", "q", "--init", "random"]) == 0
+    assert pipe.getvalue() == ""
