@@ -19,12 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 CORE = ("qpath.grid", "qpath.maps", "qpath.plan", "qpath.errors", "qpath._atomic")
 CORE_EXTERNALS = {"numpy", "scipy", "numba"}
 
+
 #: Module cycles in files of other work in progress, allowed until they are broken. Do not add.
-KNOWN_MODULE_CYCLES = [
-    {"qpath.cli", "qpath.cli.bench", "qpath.cli.robot"},  # cli/__init__ <-> its command modules
-]
-
-
 def _lint_imports() -> list[str]:
     exe = Path(sys.executable).with_name("lint-imports")
     if exe.exists():
@@ -110,7 +106,7 @@ def test_import_linter_contracts_are_kept():
 
 
 def test_no_import_cycle_between_modules(graph):
-    found = [c for c in cycles(_module_edges(graph)) if c not in KNOWN_MODULE_CYCLES]
+    found = cycles(_module_edges(graph))
     assert found == [], f"import cycles between modules: {found}"
 
 

@@ -137,11 +137,8 @@ def _printed_comments(source: str) -> list[str]:
 
 @pytest.mark.parametrize("block", PYTHON, ids=_block_id)
 def test_readme_python_example_prints_what_it_shows(block, capsys, monkeypatch):
-    # The README shows the top-level API; until all of it is in `qpath`, a block that uses a
-    # name `qpath` lacks is skipped (tighten to a failure once the top-level API has landed).
     missing = sorted(name for name in _qpath_names(block.text) if not hasattr(qpath, name))
-    if missing:
-        pytest.skip(f"qpath has no {', '.join(missing)} yet")
+    assert not missing, f"README.md:{block.line} uses qpath.{', qpath.'.join(missing)}: not public"
     monkeypatch.chdir(ROOT)
     exec(compile(block.text, f"README.md:{block.line}", "exec"), {"__name__": "__readme__"})
     actual = [line.rstrip() for line in capsys.readouterr().out.splitlines()]

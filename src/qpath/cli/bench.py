@@ -8,7 +8,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -17,7 +16,7 @@ from .common import add_command, print_json, progress_bar
 if TYPE_CHECKING:
     from tqdm.auto import tqdm
 
-__all__ = ["add_bench_parser", "format_summary", "main"]
+__all__ = ["add_bench_parser", "format_summary"]
 
 BENCH_EPILOG = """\
 examples:
@@ -226,14 +225,3 @@ class _BenchProgress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m qpath.cli.bench ARGS``: the same as ``qpath bench ARGS``."""
-    from . import main as qpath_main
-
-    return qpath_main(["bench", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

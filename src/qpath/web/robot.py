@@ -73,7 +73,7 @@ def robot_router() -> APIRouter | None:
     from ..robot.motion import plan_path
     from ..robot.table import RobotTable
     from ..robot.variants import VARIANTS
-    from .views import attachment  # here: views lists the robot's downloads
+    from .files import attachment
 
     if TYPE_CHECKING:
         variant_type: TypeAlias = str

@@ -2,7 +2,7 @@
 
 Plain functions from the store's records (dicts) to response bodies (:func:`run_out`,
 :func:`run_summary`, :func:`map_out`, :func:`map_data`), to a :class:`~qpath.grid.Grid`
-(:func:`grid_of`) and to file downloads built in memory (:func:`attachment`, :func:`map_file`).
+(:func:`grid_of`); the list of a run's downloads (:func:`downloads`).
 """
 
 from __future__ import annotations
@@ -10,7 +10,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from fastapi.responses import Response
 
 from ..grid import Grid
 from . import schemas as s
@@ -19,11 +18,9 @@ from .runner import Runner
 from .store import ACTIVE_STATUSES, Store
 
 __all__ = [
-    "attachment",
     "downloads",
     "grid_of",
     "map_data",
-    "map_file",
     "map_out",
     "run_out",
     "run_summary",
@@ -126,23 +123,3 @@ def grid_of(record: dict[str, Any]) -> Grid:
     start = tuple(record["start"]) if record.get("start") else None
     goal = tuple(record["goal"]) if record.get("goal") else None
     return Grid(blocked, start=start, goal=goal)
-
-
-def attachment(data: bytes, media_type: str, filename: str) -> Response:
-    """A download: ``data`` with a ``Content-Disposition: attachment`` header."""
-    return Response(
-        data,
-        media_type=media_type,
-        headers={"Content-Disposition": f'attachment; filename="{filename}"'},
-    )
-
-
-def map_file(grid: Grid, fmt: str, stem: str) -> Response:
-    """The grid as an ASCII (``.txt``), Moving AI (``.map``) or JSON file download."""
-    from ..maps import format_ascii, format_json, format_movingai
-
-    if fmt == "movingai":
-        return attachment(format_movingai(grid).encode(), "text/plain", f"{stem}.map")
-    if fmt == "json":
-        return attachment(format_json(grid).encode(), "application/json", f"{stem}.json")
-    return attachment(format_ascii(grid).encode(), "text/plain", f"{stem}.txt")

@@ -14,8 +14,9 @@ from fastapi.exceptions import HTTPException
 from fastapi.responses import Response
 
 from ..deps import MapId, RunId, StoreDep, find_map, find_run, run_blob
+from ..files import attachment, map_file
 from ..store import Store, arrays_from_bytes
-from ..views import attachment, grid_of, map_file
+from ..views import grid_of
 
 __all__ = ["router"]
 
