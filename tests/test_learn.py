@@ -427,7 +427,7 @@ _FIRST_RUN = """
 import json
 import sys
 from qpath import Grid
-from qpath.learn import dyna, kernels, train
+from qpath.learn import dyna, qlearning, train
 
 module = sys.modules["qpath.learn.train"]  # (qpath.learn.train is also the function)
 
@@ -436,12 +436,12 @@ real_loop = module._loop
 
 def loop(settings, run_chunk, progress, *rest):
     if settings["max_episodes"] == 50:  # the user's call, not the warm-up
-        seen.append([len(kernels.q_chunk.signatures), len(dyna.dyna_chunk.signatures)])
+        seen.append([len(qlearning.q_chunk.signatures), len(dyna.dyna_chunk.signatures)])
     return real_loop(settings, run_chunk, progress, *rest)
 
 module._loop = loop
 grid = Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
-before = [len(kernels.q_chunk.signatures), len(dyna.dyna_chunk.signatures)]
+before = [len(qlearning.q_chunk.signatures), len(dyna.dyna_chunk.signatures)]
 for learner in ("q", "dyna"):
     train(grid, learner=learner, init="random" if learner == "q" else None, max_episodes=50)
 print(json.dumps({"before": before, "seen": seen}))

@@ -2,7 +2,7 @@
 
 The kernel caches ``exp((Q(s, b) - ref) / T)`` per state and updates one weight per Q update;
 these tests check the cache against a fresh softmax and the sampled moves against eq. 4. They
-capture the kernel's own arrays by wrapping :func:`qpath.learn.kernels.q_chunk`.
+capture the kernel's own arrays by wrapping :func:`qpath.learn.qlearning.q_chunk`.
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from qpath.grid import MOVED
-from qpath.learn import World, kernels, train, train_world
+from qpath.learn import World, qlearning, train, train_world
 from qpath.maps import random_map
 
-PARAMS = list(inspect.signature(kernels.q_chunk.py_func).parameters)
+PARAMS = list(inspect.signature(qlearning.q_chunk.py_func).parameters)
 
 
 @pytest.fixture
@@ -24,13 +24,13 @@ def kernel_calls(monkeypatch):
     """Every call of the Q kernel during the test, as a dict of its arguments (the arrays are the
     kernel's own, so after training they hold its final state)."""
     calls = []
-    real = kernels.q_chunk
+    real = qlearning.q_chunk
 
     def spy(*args):
         calls.append(dict(zip(PARAMS, args, strict=True)))
         return real(*args)
 
-    monkeypatch.setattr(kernels, "q_chunk", spy)
+    monkeypatch.setattr(qlearning, "q_chunk", spy)
     return calls
 
 
@@ -43,12 +43,13 @@ def test_cached_boltzmann_weights_equal_a_fresh_softmax_after_training(kernel_ca
         max_env_steps=200_000, max_episode_steps=5_000,
     )  # fmt: skip
     args = kernel_calls[-1]
-    q, weights, wstamp, sched = args["q"], args["weights"], args["wstamp"], args["sched"]
+    q = args["q"]
+    weights, wstamp, sched = (getattr(args["explorer"], n) for n in ("weights", "wstamp", "sched"))
     temperature = sched[3]
     valid = wstamp[:-1] == wstamp[-1]
     assert valid.sum() > 20, "too few cached rows to check"
     z = (q[valid] - weights[valid, 8][:, None]) / temperature
-    expected = np.where(np.abs(z) < kernels.WEIGHT_EXPONENT, np.exp(z), 0.0)
+    expected = np.where(np.abs(z) < qlearning.WEIGHT_EXPONENT, np.exp(z), 0.0)
     np.testing.assert_allclose(weights[valid, :8], expected, rtol=1e-12, atol=0)
     # the reference is never far below the row's max, so its best weight is not tiny
     assert (weights[valid, :8].max(axis=1) > 1e-3).all()
@@ -73,18 +74,20 @@ def test_boltzmann_samples_moves_with_the_softmax_of_their_q_values(kernel_calls
     gamma = 0.9
     goal_reward = gamma ** (cost - 1.0)
     episodes = 60_000
+    log = qlearning.EpisodeLog(
+        np.zeros(episodes), np.zeros(episodes, dtype=np.int64), np.zeros(episodes, dtype=np.int64)
+    )
     args.update(
-        alpha=0.5, cert_kind=kernels.CERT_NONE, step_budget=10 * episodes,
-        episode_budget=episodes, sched=np.array([temperature, 1.0, temperature, -1.0]),
-        goal_reward=goal_reward, disc=gamma**cost,
-        out_return=np.zeros(episodes), out_length=np.zeros(episodes, dtype=np.int64),
-        out_hits=np.zeros(episodes, dtype=np.int64),
+        rule=args["rule"]._replace(alpha=0.5, cert_kind=qlearning.CERT_NONE),
+        step_budget=10 * episodes, episode_budget=episodes,
+        explorer=args["explorer"]._replace(sched=np.array([temperature, 1.0, temperature, -1.0])),
+        task=args["task"]._replace(goal_reward=goal_reward, disc=gamma**cost), log=log,
     )  # fmt: skip
     args["q"][4] = 2.0  # optimistic, so that every move is tried and its value settles
-    args["wstamp"][:-1] = -1
-    ran, steps, _ = kernels.q_chunk(*(args[name] for name in PARAMS))
+    args["explorer"].wstamp[:-1] = -1
+    ran, steps, _ = qlearning.q_chunk(*(args[name] for name in PARAMS))
     assert ran == episodes and steps == episodes
-    returns = args["out_return"][1000:]  # after the values have settled on goal_reward
+    returns = log.returns[1000:]  # after the values have settled on goal_reward
     moves = np.argmin(np.abs(returns[:, None] - goal_reward[None, :]), axis=1)
     assert np.allclose(returns, goal_reward[moves])
     np.testing.assert_allclose(args["q"][4], goal_reward, rtol=1e-9)

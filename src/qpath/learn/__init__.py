@@ -13,7 +13,7 @@ A learner may also be shown demonstrations (:class:`Demonstration`, :func:`parse
 transitions seed it and whose potential shapes its reward.
 
 Each learner sees the map only through a :class:`World` (size, start, goal, move costs, and the
-dynamics behind :func:`env_step`). Training stops when the greedy path is *proven* optimal from
+dynamics behind one step function). Training stops when the greedy path is *proven* optimal from
 what the learner has seen (no referee involved), or at a limit.
 
 >>> from qpath.grid import Grid
@@ -25,8 +25,8 @@ what the learner has seen (no referee involved), or at a limit.
 from .demo import DemoError, Demonstration, demo_from_cells, parse_demo, read_demo
 from .explore import EXPLORATIONS, Schedule
 from .result import STOP_REASONS, GreedyPath, TrainingResult, TrainingSnapshot, greedy_path
-from .train import DEFAULT_LEARNER, INITS, LEARNERS, LearnerSpec, initial_q, train, train_world
-from .world import World, env_step, free_space_distance
+from .train import DEFAULT_LEARNER, INITS, LEARNERS, LearnerSpec, train, train_world
+from .world import World
 
 __all__ = [
     "DEFAULT_LEARNER",
@@ -43,10 +43,7 @@ __all__ = [
     "TrainingSnapshot",
     "World",
     "demo_from_cells",
-    "env_step",
-    "free_space_distance",
     "greedy_path",
-    "initial_q",
     "parse_demo",
     "read_demo",
     "train",

@@ -106,7 +106,7 @@ import numpy as np
 
 from ..errors import CellError, InputError
 from ..grid import MOVE_DELTAS, MOVED, Cell, Grid, move_costs, parse_cell
-from . import kernels
+from . import model, qlearning
 from .world import World
 
 __all__ = [
@@ -132,10 +132,11 @@ ADVICE_SHARE = 0.1
 #: init (a tie-break); it compounds along a demonstration, so it is capped by TIE_BREAK_TOTAL /
 #: steps.
 TIE_BREAK = 1e-13
-#: Cap of the compounded tie-break at the start, far below ``kernels.CERT_TOL`` (1e-9).
+#: Cap of the compounded tie-break at the start, far below the certificates' tolerance
+#: (:data:`~qpath.learn.model.CERT_TOL`, 1e-9).
 TIE_BREAK_TOTAL = 1e-10
 #: At most this many backward passes over the demonstrations per replay (each stops early once
-#: no value moves by more than :data:`kernels.REPLAY_TOL`).
+#: no value moves by more than :data:`~qpath.learn.qlearning.REPLAY_TOL`).
 MAX_REPLAY_PASSES = 200
 
 _NUMBER_CELL = re.compile(r"^-?\d+(\s*,\s*-?\d+)?$")
@@ -601,12 +602,13 @@ def stacked_transitions(demos: Sequence[Demonstration]) -> tuple[np.ndarray, np.
 
 
 @nb.njit(cache=True)
-def seed_model(transitions, width, height, model_next, model_out, cell_known, corner_cutting):
-    """Record the demonstrated transitions in a learner's model, as if it had made them."""
+def seed_model(transitions, width, height, learned, corner_cutting):
+    """Record the demonstrated transitions in a Q learner's model (a
+    :class:`~qpath.learn.model.QModel`), as if it had made them."""
     for i in range(transitions.shape[0]):
-        kernels.observe(
+        model.observe(
             transitions[i, 0], transitions[i, 1], transitions[i, 2], MOVED, width, height,
-            model_next, model_out, cell_known, corner_cutting,
+            learned, corner_cutting,
         )  # fmt: skip
 
 
@@ -625,18 +627,18 @@ def _demo_distance(width, height, sources, offsets, move_cost):
         s = sources[k]
         if offsets[k] < dist[s]:
             dist[s] = offsets[k]
-            kernels.heap_set(heap, pos, key1, key2, meta, s, offsets[k], 0.0)
+            model.heap_set(heap, pos, key1, key2, meta, s, offsets[k], 0.0)
     while meta[0] > 0:
         u = heap[0]
-        kernels.heap_remove(heap, pos, key1, key2, meta, u)
+        model.heap_remove(heap, pos, key1, key2, meta, u)
         for a in range(8):
-            t = kernels.free_target(u, a, width, height)
+            t = model.free_target(u, a, width, height)
             if t < 0:
                 continue
             cand = dist[u] + move_cost[a]
             if cand < dist[t]:
                 dist[t] = cand
-                kernels.heap_set(heap, pos, key1, key2, meta, t, cand, 0.0)
+                model.heap_set(heap, pos, key1, key2, meta, t, cand, 0.0)
     return dist
 
 
@@ -689,52 +691,30 @@ def replay_boost(init: str, transitions: np.ndarray) -> float:
     return 1.0 + min(TIE_BREAK, TIE_BREAK_TOTAL / len(transitions))
 
 
-def prepare_q_learner(world, demos, q, wstamp, model_next, model_out, cell_known, settings, disc,
-                      goal_reward, cert):  # fmt: skip
+def prepare_q_learner(world: World, demos: Sequence[Demonstration], q: np.ndarray,
+                      wstamp: np.ndarray, learned: model.QModel, settings: dict,
+                      task: qlearning.QTask, cert: int,
+                      scratch: qlearning.QScratch) -> tuple[dict, bool]:  # fmt: skip
     """Seed (and, for ``zero`` / ``random``, shape) a Q learner with ``demos``, in place.
 
-    Returns ``(stats, certified)``: ``certified`` is the learner's own stop certificate,
-    checked on the seeded table and model before the first episode.
+    Returns ``(stats, certified)``: ``certified`` is the learner's own stop certificate
+    (:func:`qpath.learn.qlearning.certified`), checked on the seeded table and model before the
+    first episode.
     """
     height, width = world.shape
     transitions, bounds = stacked_transitions(demos)
-    seed_model(transitions, width, height, model_next, model_out, cell_known,
-               bool(world.corner_cutting))  # fmt: skip
+    seed_model(transitions, width, height, learned, bool(world.corner_cutting))
     shaping = settings["demo_shaping"]
     if shaping:  # shaping in its initialisation form (Wiewiora 2003): the table stays unshaped
         q += demo_potential(world, demos, settings["gamma"], shaping)[:, None]
         q += demo_advice(world.cells, transitions, ADVICE_SHARE * shaping)
-    passes = kernels.replay_transitions(
-        q, wstamp, transitions, bounds, world.goal, disc, goal_reward, settings["alpha"],
-        MAX_REPLAY_PASSES, replay_boost(settings["init"], transitions),
+    passes = qlearning.replay_transitions(
+        q, wstamp, qlearning.Replays(transitions, bounds, MAX_REPLAY_PASSES), task.goal,
+        task.disc, task.goal_reward, settings["alpha"], replay_boost(settings["init"], transitions),
     )  # fmt: skip
-    certified = _certified(world, q, model_next, model_out, cell_known, disc, goal_reward, cert)
+    certified = bool(qlearning.certified(q, task, learned, cert, scratch.seen, scratch.stamp))
     stats = {"demo_transitions": len(transitions), "demo_replay_passes": int(passes)}
     return stats, certified
-
-
-def _certified(world, q, model_next, model_out, cell_known, disc, goal_reward, cert) -> bool:
-    """The Q learners' stop certificate (as in :func:`kernels.q_chunk`), before any episode."""
-    height, width = world.shape
-    seen = np.zeros(world.cells, dtype=np.int64)
-    stamp = np.zeros(1, dtype=np.int64)
-    move_cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
-    cost, disc_last, last = kernels.observed_greedy_cost(
-        q, world.start, world.goal, model_next, model_out, move_cost, disc, seen, stamp
-    )
-    if not cost < np.inf:
-        return False
-    if cert == kernels.CERT_Q_BOUND:
-        value = disc_last * goal_reward[last]
-        bound = float(q[world.start].max())
-        return bound - value <= kernels.CERT_TOL * abs(bound)
-    if cert == kernels.CERT_MODEL:
-        lower = kernels.model_lower_bound(
-            world.start, world.goal, width, height, move_cost, model_next, model_out, cell_known,
-            bool(world.corner_cutting), world.metric == "octile",
-        )  # fmt: skip
-        return cost <= lower + kernels.CERT_TOL * max(1.0, lower)
-    return False
 
 
 def resolve_demo_settings(kind: str, settings: dict, demos: tuple, shaping) -> None:

@@ -1,7 +1,7 @@
 """The ``dyna`` learner: a learned model, exploration in growing bounds, and sweeps on the model.
 
 Values are undiscounted costs to the goal, ``V(s) = min_a c_a + V(s')`` over the optimistic
-learned model (the one of :mod:`.kernels`: a tried move goes where it went; an untried one lands
+learned model (the one of :mod:`.model`: a tried move goes where it went; an untried one lands
 where it would in free space unless a cell it needs is known to be blocked), so ``V(start)`` is
 a lower bound of the optimal cost. A *sweep* computes ``V`` in priority order, backwards from
 the goal and focused on the start (D* Lite's keys: A* with the obstacle-free distance to the
@@ -41,11 +41,13 @@ certificate then holds after a few episodes instead of one.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
-from ..grid import HIT_OBSTACLE, MOVED
-from .kernels import (
+from ..grid import MOVED
+from .model import (
     BLOCKED,
     CERT_TOL,
     CONVERGED,
@@ -54,12 +56,18 @@ from .kernels import (
     PAUSED,
     RUNNING,
     SQRT2,
-    UNKNOWN,
     UNREACHABLE,
     distance,
     free_target,
+    is_diagonal,
+    observe_cells,
+    sift_down,
+    sift_up,
+    untried_fails,
 )
 from .world import DELTA_COL, DELTA_ROW, env_step
+
+__all__: list[str] = []
 
 #: Exploration order of the moves at a cell: the four orthogonal ones first, so that a diagonal's
 #: corner cells are known before the diagonal is considered.
@@ -80,7 +88,7 @@ IDLE_ROUNDS = 40
 #: straight for the goal in every episode; 1 once a round reached a cell next to the goal.
 EXPLORED, SLACK, LAST, GROWTH, LOWER = 0, 1, 2, 3, 4
 ROUND, FRESH, HEADING, TOUCHED = 0, 1, 2, 3
-#: An episode paused by a call's step allowance (:data:`~qpath.learn.kernels.PAUSED`) keeps its
+#: An episode paused by a call's step allowance (:data:`~qpath.learn.model.PAUSED`) keeps its
 #: state in ``state`` (from ``ACTIVE``: 1 while paused, then the robot, hits, length, depth,
 #: phase, the round's two flags, idle decisions, the last decision's step relative to the pause)
 #: and ``bounds`` (the cost walked, the round's bound).
@@ -97,13 +105,79 @@ DONE_BELOW, DEFERRED_BELOW, REVISIT = 0, 1, 2
 #: would in free space, tried and it did not (a hit, or it went elsewhere). The cell it ends in
 #: is not kept: for the model only "goes where free space says" matters.
 UNTRIED, WENT, FAILED = -1, 0, 1
+#: Slots of ``counters`` (int64[4]): sweep expansions, surprising transitions, sweeps,
+#: exploration rounds.
+N_EXPANSIONS, N_SURPRISES, N_SWEEPS, N_ROUNDS = 0, 1, 2, 3
+
+
+class DynaTask(NamedTuple):
+    """What ``dyna`` knows of its world: size, endpoints (node numbers), the 8 move costs, the
+    metric (``octile`` or not) and the corner rule."""
+
+    width: int
+    height: int
+    start: int
+    goal: int
+    move_cost: np.ndarray
+    octile: bool
+    corner_cutting: bool
+
+
+class DynaModel(NamedTuple):
+    """``learned[s, a]`` (:data:`UNTRIED`, :data:`WENT`, :data:`FAILED`) and ``cell_known``."""
+
+    learned: np.ndarray
+    cell_known: np.ndarray
+
+
+class SweepArrays(NamedTuple):
+    """A sweep's values ``g`` and its scratch (see :func:`sweep`)."""
+
+    g: np.ndarray
+    tentative: np.ndarray
+    heap: np.ndarray
+    pos: np.ndarray
+    key1: np.ndarray
+
+
+class Walk(NamedTuple):
+    """The robot's bookkeeping: walk marks (``seen``, ``stamp``), the path to walk
+    (``path_move``), ``through`` (:func:`through_bounds`), the round each cell was last visited
+    in (``visit``), the exploration stack (``stack``, ``stack_move``, ``stack_next``,
+    ``stack_flag``) and ``done`` (1: explored for good)."""
+
+    seen: np.ndarray
+    stamp: np.ndarray
+    path_move: np.ndarray
+    through: np.ndarray
+    visit: np.ndarray
+    stack: np.ndarray
+    stack_move: np.ndarray
+    stack_next: np.ndarray
+    stack_flag: np.ndarray
+    done: np.ndarray
+
+
+class Rounds(NamedTuple):
+    """What carries over between calls: ``state`` (int64, slots :data:`ROUND` ...
+    :data:`LAST_STEPS`), ``bounds`` (float64, slots :data:`EXPLORED` ... :data:`CAP`) and
+    ``counters`` (int64, slots :data:`N_EXPANSIONS` ... :data:`N_ROUNDS`)."""
+
+    state: np.ndarray
+    bounds: np.ndarray
+    counters: np.ndarray
+
+    @classmethod
+    def new(cls) -> Rounds:
+        bounds = np.zeros(BOUNDS_SIZE)
+        bounds[SLACK] = FIRST_SLACK
+        bounds[GROWTH] = SLACK_GROWTH
+        bounds[CAP] = np.inf
+        return cls(np.zeros(STATE_SIZE, dtype=np.int64), bounds, np.zeros(4, dtype=np.int64))
 
 
 @nb.njit(cache=True)
-def sweep(
-    start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap, pos, key1,
-    learned, cell_known, limit,
-):  # fmt: skip
+def sweep(start, task, values, model, limit):
     """``V`` of the learned model, backwards from the goal in order of ``V(s) + h(start, s)``,
     until ``V(start)`` is final, or until that order passes ``limit`` (then ``V(start) > limit``
     is all that is needed). Returns ``(expansions, lower)``: ``lower`` is ``V(start)``, or a lower
@@ -114,10 +188,24 @@ def sweep(
     / A*: the states on every
     optimal path from the start are expanded, so the greedy path from the start over ``g`` is
     optimal. ``tentative`` (the best value found so far, also the heap's second key), ``heap``,
-    ``pos`` (place in the heap, ``-1`` never queued, ``-2`` expanded) and ``key1`` are scratch.
-    Written out in one function on purpose (model look-up and heap inline): numba's reference
-    counting around nested calls that pass arrays would cost more than the expansion itself.
+    ``pos`` (place in the heap, ``-1`` never queued, ``-2`` expanded) and ``key1`` are scratch
+    (all in ``values``, :class:`SweepArrays`); ``start`` is where the sweep is focused (the
+    task's start, or the robot). The model rule and the heap sifts are ``inline="always"``
+    helpers of :mod:`.model`.
     """
+    goal = task.goal
+    width = task.width
+    height = task.height
+    move_cost = task.move_cost
+    octile = task.octile
+    corner_cutting = task.corner_cutting
+    g = values.g
+    tentative = values.tentative
+    heap = values.heap
+    pos = values.pos
+    key1 = values.key1
+    learned = model.learned
+    cell_known = model.cell_known
     g[:] = np.inf
     tentative[:] = np.inf
     pos[:] = -1
@@ -137,25 +225,7 @@ def sweep(
         size -= 1
         if size > 0:  # the last entry to the root, sifted down
             moved = heap[size]
-            m1 = key1[moved]
-            m2 = tentative[moved]
-            i = 0
-            while True:
-                child = 2 * i + 1
-                if child >= size:
-                    break
-                c = heap[child]
-                if child + 1 < size:
-                    d = heap[child + 1]
-                    if key1[d] < key1[c] or (key1[d] == key1[c] and tentative[d] < tentative[c]):
-                        child += 1
-                        c = d
-                if key1[c] < m1 or (key1[c] == m1 and tentative[c] < m2):
-                    heap[i] = c
-                    pos[c] = i
-                    i = child
-                else:
-                    break
+            i = sift_down(heap, pos, key1, tentative, size, 0, key1[moved], tentative[moved])
             heap[i] = moved
             pos[moved] = i
         value = tentative[u]
@@ -166,7 +236,7 @@ def sweep(
             break
         ur = u // width
         uc = u - ur * width
-        into_blocked = cell_known[u] == BLOCKED
+        u_known = cell_known[u]
         for a in range(8):
             # the predecessor w whose move a lands on u, if the model says it does
             wr = ur - DELTA_ROW[a]
@@ -180,13 +250,8 @@ def sweep(
             if known >= 0:
                 if known != WENT:
                     continue
-            elif into_blocked:
+            elif untried_fails(w, a, u_known, width, cell_known, corner_cutting):
                 continue
-            elif not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
-                if cell_known[w + DELTA_COL[a]] == BLOCKED:
-                    continue
-                if cell_known[w + DELTA_ROW[a] * width] == BLOCKED:
-                    continue
             cand = move_cost[a] + value
             if cand < tentative[w]:
                 tentative[w] = cand
@@ -196,50 +261,36 @@ def sweep(
                 if i < 0:
                     i = size
                     size += 1
-                while i > 0:  # sift up (a key only ever decreases)
-                    parent = (i - 1) >> 1
-                    other = heap[parent]
-                    if k1 < key1[other] or (k1 == key1[other] and cand < tentative[other]):
-                        heap[i] = other
-                        pos[other] = i
-                        i = parent
-                    else:
-                        break
+                i = sift_up(heap, pos, key1, tentative, i, k1, cand)  # (a key only decreases)
                 heap[i] = w
                 pos[w] = i
     return expansions, lower
 
 
-@nb.njit(cache=True)
-def _best_move(s, width, height, move_cost, g, learned, cell_known, corner_cutting):
-    """First move (in move order) minimising ``c + V(next)``: ``(move, next)`` or ``(-1, -1)``.
+@nb.njit(cache=True, inline="always")
+def _target(s, a, width, height, model, corner_cutting):
+    """Where the learner believes move ``a`` from ``s`` leads (the optimistic rule of
+    :mod:`.model` on ``learned``), ``-1`` = a hit."""
+    t = free_target(s, a, width, height)
+    known = model.learned[s, a]
+    if known >= 0:
+        return t if known == WENT else -1
+    if t >= 0 and untried_fails(s, a, model.cell_known[t], width, model.cell_known,
+                                corner_cutting):  # fmt: skip
+        return -1
+    return t
 
-    (:func:`~qpath.learn.kernels.model_target` written out: a leaf, see :func:`sweep`.)
-    """
+
+@nb.njit(cache=True)
+def _best_move(s, task, g, model):
+    """First move (in move order) minimising ``c + V(next)``: ``(move, next)`` or ``(-1, -1)``."""
     best = np.inf
     best_a = -1
     best_t = -1
     for a in range(8):
-        t = free_target(s, a, width, height)
-        known = learned[s, a]
-        if known >= 0:
-            if known != WENT:
-                t = -1
-        elif t >= 0 and (
-            cell_known[t] == BLOCKED
-            or (
-                not corner_cutting
-                and DELTA_ROW[a] != 0
-                and DELTA_COL[a] != 0
-                and (
-                    cell_known[s + DELTA_COL[a]] == BLOCKED
-                    or cell_known[s + DELTA_ROW[a] * width] == BLOCKED
-                )
-            )
-        ):
-            t = -1
+        t = _target(s, a, task.width, task.height, model, task.corner_cutting)
         if t >= 0:
-            v = move_cost[a] + g[t]
+            v = task.move_cost[a] + g[t]
             if v < best:
                 best = v
                 best_a = a
@@ -248,11 +299,11 @@ def _best_move(s, width, height, move_cost, g, learned, cell_known, corner_cutti
 
 
 @nb.njit(cache=True)
-def certified(
-    start, goal, width, height, move_cost, g, learned, cell_known, corner_cutting, seen, stamp
-):
-    """The stop certificate: the greedy path from ``start`` uses only observed moves, reaches the
-    goal and its cost equals ``V(start)``."""
+def certified(task, g, model, seen, stamp):
+    """The stop certificate: the greedy path from the start uses only observed moves, reaches
+    the goal and its cost equals ``V(start)``."""
+    start = task.start
+    goal = task.goal
     value = g[start]
     if not value < np.inf:
         return False
@@ -264,21 +315,20 @@ def certified(
         if seen[s] == mark:
             return False
         seen[s] = mark
-        a, t = _best_move(s, width, height, move_cost, g, learned, cell_known, corner_cutting)
-        if a < 0 or learned[s, a] < 0:
+        a, t = _best_move(s, task, g, model)
+        if a < 0 or model.learned[s, a] < 0:
             return False
-        total += move_cost[a]
+        total += task.move_cost[a]
         s = t
     return abs(total - value) <= CERT_TOL * max(1.0, value)
 
 
 @nb.njit(cache=True)
-def _mark_path(
-    start, goal, width, height, move_cost, g, learned, cell_known, corner_cutting, path_move, seen,
-    stamp,
-):  # fmt: skip
-    """Store the greedy path from ``start`` as ``path_move[s]`` (its move at each ``s`` on it).
+def _mark_path(task, g, model, path_move, seen, stamp):
+    """Store the greedy path from the start as ``path_move[s]`` (its move at each ``s`` on it).
     Returns whether the path reaches the goal."""
+    start = task.start
+    goal = task.goal
     stamp[0] += 1
     mark = stamp[0]
     s = start
@@ -286,7 +336,7 @@ def _mark_path(
         if seen[s] == mark:
             return False
         seen[s] = mark
-        a, t = _best_move(s, width, height, move_cost, g, learned, cell_known, corner_cutting)
+        a, t = _best_move(s, task, g, model)
         if a < 0 or not g[t] < np.inf:
             return False
         path_move[s] = a
@@ -295,52 +345,48 @@ def _mark_path(
 
 
 @nb.njit(cache=True)
-def sweep_start(
-    start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap, pos, key1,
-    learned, cell_known, limit, counters, bounds,
-):  # fmt: skip
+def sweep_start(task, values, model, limit, rounds):
     """:func:`sweep` for the start with its bookkeeping: the expansions and the sweep counted
-    in ``counters``, the best lower bound of ``V(start)`` kept in ``bounds``; returns the
-    sweep's ``lower``. (One call per sweep: its cost is nothing beside the sweep's.)"""
-    expanded, lower = sweep(
-        start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap, pos,
-        key1, learned, cell_known, limit,
-    )  # fmt: skip
-    counters[0] += expanded
-    counters[2] += 1
-    bounds[LOWER] = max(bounds[LOWER], lower)
+    in ``rounds.counters``, the best lower bound of ``V(start)`` kept in ``rounds.bounds``;
+    returns the sweep's ``lower``. (One call per sweep: its cost is nothing beside the
+    sweep's.)"""
+    expanded, lower = sweep(task.start, task, values, model, limit)
+    rounds.counters[N_EXPANSIONS] += expanded
+    rounds.counters[N_SWEEPS] += 1
+    rounds.bounds[LOWER] = max(rounds.bounds[LOWER], lower)
     return lower
 
 
 @nb.njit(cache=True, inline="always")
-def _record(s, a, s2, out, width, height, learned, cell_known, corner_cutting):
-    """:func:`~qpath.learn.kernels.observe`, inlined into the step loop (same model update)."""
-    t = free_target(s, a, width, height)
-    diagonal = DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
-    if out == HIT_OBSTACLE and t >= 0 and cell_known[t] == UNKNOWN:
-        # a bump proves the target blocked unless a diagonal may have hit a corner cell instead
-        corners_free = (
-            cell_known[s + DELTA_COL[a]] == FREE and cell_known[s + DELTA_ROW[a] * width] == FREE
-        )
-        if not diagonal or corner_cutting or corners_free:
-            cell_known[t] = BLOCKED
-    learned[s, a] = WENT if out == MOVED and s2 == t else FAILED
-    cell_known[s] = FREE
-    if 0 <= s2 < cell_known.shape[0]:
-        cell_known[s2] = FREE
-    if out == MOVED and diagonal and not corner_cutting and s2 == t:
-        cell_known[s + DELTA_COL[a]] = FREE
-        cell_known[s + DELTA_ROW[a] * width] = FREE
+def _record(s, a, s2, out, width, height, model, corner_cutting):
+    """Record the transition ``(s, a) -> (s2, out)``: whether the move went where free space
+    says, and the observe rule of :mod:`.model` on ``cell_known``."""
+    went = out == MOVED and s2 == free_target(s, a, width, height)
+    model.learned[s, a] = WENT if went else FAILED
+    observe_cells(s, a, s2, out, width, height, model.cell_known, corner_cutting)
+
+
+@nb.njit(cache=True, inline="always")
+def _act(dynamics, task, model, robot, a, walked, hits):
+    """One env step of move ``a`` from ``robot``, recorded in the model if it was untried:
+    ``(next_state, outcome, walked, hits)`` with the cost walked and the hits updated."""
+    s2, out = env_step(dynamics, robot, a)
+    walked += task.move_cost[a]
+    if out != MOVED:
+        hits += 1
+    if model.learned[robot, a] < 0:
+        _record(robot, a, s2, out, task.width, task.height, model, task.corner_cutting)
+    return s2, out, walked, hits
 
 
 @nb.njit(cache=True)
-def seed_demonstrations(transitions, width, height, learned, cell_known, corner_cutting):
+def seed_demonstrations(transitions, width, height, model, corner_cutting):
     """Record demonstrated ``(state, move, next_state)`` rows (legal moves, checked on the map)
     in the model, as if the robot had made them: they are facts it is told, not env queries."""
     for i in range(transitions.shape[0]):
         s = transitions[i, 0]
-        _record(s, transitions[i, 1], transitions[i, 2], MOVED, width, height, learned,
-                cell_known, corner_cutting)  # fmt: skip
+        _record(s, transitions[i, 1], transitions[i, 2], MOVED, width, height, model,
+                corner_cutting)  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
@@ -352,67 +398,47 @@ def _known_outcome(u, a, t, width, learned, cell_known, corner_cutting):
     if known >= 0:
         return 1 if known == WENT else -1
     target = cell_known[t]
-    if target == BLOCKED:
+    if untried_fails(u, a, target, width, cell_known, corner_cutting):
         return -1
-    if not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
+    if target != FREE:
+        return 0
+    if not corner_cutting and is_diagonal(a):
         side1 = cell_known[u + DELTA_COL[a]]
         side2 = cell_known[u + DELTA_ROW[a] * width]
-        if side1 == BLOCKED or side2 == BLOCKED:
-            return -1
-        return 1 if target == FREE and side1 == FREE and side2 == FREE else 0
-    return 1 if target == FREE else 0
+        return 1 if side1 == FREE and side2 == FREE else 0
+    return 1
 
 
 @nb.njit(cache=True)
-def dyna_chunk(
-    next_node,
-    outcome,
-    queried,
-    width,
-    height,
-    start,
-    goal,
-    move_cost,
-    octile,
-    corner_cutting,
-    g,
-    tentative,
-    heap,
-    pos,
-    key1,
-    learned,
-    cell_known,
-    seen,
-    stamp,
-    path_move,
-    through,
-    visit,
-    stack,
-    stack_move,
-    stack_next,
-    stack_flag,
-    done,
-    state,
-    bounds,
-    max_episode_steps,
-    step_budget,
-    episode_budget,
-    out_return,
-    out_length,
-    out_hits,
-    counters,
-    pause_steps,
-):
+def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, step_budget,
+               episode_budget, log, pause_steps):  # fmt: skip
     """Run up to ``episode_budget`` dyna episodes. Returns ``(episodes, env_steps, status)``.
 
     After ``pause_steps`` env steps inside an episode the call returns ``PAUSED`` with the
     episode's state saved (see :data:`ACTIVE`); the next call goes on with it exactly where it
     stopped, so pausing changes nothing but when the caller gets control back.
-    ``state`` / ``bounds`` carry the rounds over chunks (see :data:`EXPLORED`, :data:`ROUND`);
-    ``counters``: sweep expansions, surprising transitions, sweeps, exploration rounds. Every
-    step of every phase is written out here (one :func:`env_step` per step, no nested call that
-    passes arrays on the way: see :func:`sweep`).
+    ``rounds`` (:class:`Rounds`) carries the rounds over chunks (see :data:`EXPLORED`,
+    :data:`ROUND`, :data:`N_EXPANSIONS`). Every step of every phase is written out here (one
+    :func:`env_step` per step, through the ``inline="always"`` :func:`_act`; the only calls
+    that are not inlined are the sweeps and the walks of the planned path).
     """
+    width = task.width
+    height = task.height
+    start = task.start
+    goal = task.goal
+    g = values.g
+    learned = model.learned
+    path_move = walk.path_move
+    through = walk.through
+    visit = walk.visit
+    stack = walk.stack
+    stack_move = walk.stack_move
+    stack_next = walk.stack_next
+    stack_flag = walk.stack_flag
+    done = walk.done
+    state = rounds.state
+    bounds = rounds.bounds
+    counters = rounds.counters
     offset = DELTA_ROW * width + DELTA_COL
     steps = 0
     episodes = 0
@@ -470,31 +496,21 @@ def dyna_chunk(
                 phase = HEAD
             if phase == HEAD:
                 if state[FRESH] == 0:
-                    counters[0] += sweep(
-                        robot, goal, width, height, move_cost, octile, corner_cutting, g,
-                        tentative, heap, pos, key1, learned, cell_known, np.inf,
-                    )[0]  # fmt: skip
-                    counters[2] += 1
+                    counters[N_EXPANSIONS] += sweep(robot, task, values, model, np.inf)[0]
+                    counters[N_SWEEPS] += 1
                     state[FRESH] = 1 if robot == start else 2  # 2: values for the robot
                     if not g[robot] < np.inf:
                         if robot == start:
                             status = UNREACHABLE
                         break  # (a robot elsewhere has lost its way: the episode is over)
-                a, t = _best_move(
-                    robot, width, height, move_cost, g, learned, cell_known, corner_cutting
-                )
+                a, t = _best_move(robot, task, g, model)
                 if a < 0:  # cannot happen with values for the robot; be safe
                     break
-                s2, out = env_step(next_node, outcome, queried, robot, a)
+                s2, out, walked, hits = _act(dynamics, task, model, robot, a, walked, hits)
                 length += 1
                 steps += 1
-                walked += move_cost[a]
-                if out != MOVED:
-                    hits += 1
-                if learned[robot, a] < 0:
-                    _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
                 if not (out == MOVED and s2 == t):
-                    counters[1] += 1
+                    counters[N_SURPRISES] += 1
                     state[FRESH] = 0
                 robot = s2
                 continue
@@ -513,11 +529,8 @@ def dyna_chunk(
                     robot == start
                     and state[FRESH] == 1
                     and g[start] <= bounds[EXPLORED]
-                    and _mark_path(
-                        start, goal, width, height, move_cost, g, learned, cell_known,
-                        corner_cutting, path_move, seen, stamp,
-                    )
-                ):  # fmt: skip
+                    and _mark_path(task, g, model, path_move, walk.seen, walk.stamp)
+                ):
                     phase = WALK  # the explored region proves the start's path optimal
                     depth = 0
                     continue
@@ -527,7 +540,7 @@ def dyna_chunk(
                 bounds[SLACK] *= bounds[GROWTH]
                 bounds[LAST] = bound
                 state[ROUND] += 1
-                counters[3] += 1
+                counters[N_ROUNDS] += 1
                 deferred = False
                 one_way = False
                 stack[0] = robot
@@ -551,7 +564,9 @@ def dyna_chunk(
                     if r2 < 0 or r2 >= height or c2 < 0 or c2 >= width:
                         continue
                     t = u + offset[b]
-                    known = _known_outcome(u, b, t, width, learned, cell_known, corner_cutting)
+                    known = _known_outcome(
+                        u, b, t, width, learned, model.cell_known, task.corner_cutting
+                    )
                     if known < 0:
                         continue
                     if t == goal:
@@ -587,24 +602,15 @@ def dyna_chunk(
                         if state[TOUCHED] == 1 or not deferred:
                             # the values, as far as they can prove the path: up to the bound
                             limit = bound if deferred else np.inf
-                            lower = sweep_start(
-                                start, goal, width, height, move_cost, octile, corner_cutting,
-                                g, tentative, heap, pos, key1, learned, cell_known, limit,
-                                counters, bounds,
-                            )  # fmt: skip
+                            lower = sweep_start(task, values, model, limit, rounds)
                             state[FRESH] = 1 if g[start] < np.inf or lower == np.inf else 0
                         phase = DECIDE
                         continue
                     a = (stack_move[depth - 1] + 4) & 7
                     t = stack[depth - 2]
-                s2, out = env_step(next_node, outcome, queried, robot, a)
+                s2, out, walked, hits = _act(dynamics, task, model, robot, a, walked, hits)
                 length += 1
                 steps += 1
-                walked += move_cost[a]
-                if out != MOVED:
-                    hits += 1
-                if learned[robot, a] < 0:
-                    _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
                 if out == MOVED and s2 == t:
                     if back:
                         depth -= 1
@@ -618,7 +624,7 @@ def dyna_chunk(
                         depth += 1
                     robot = t
                     continue
-                counters[1] += 1
+                counters[N_SURPRISES] += 1
                 state[FRESH] = 0
                 if back or s2 != robot:  # the way back is lost: the episode is over
                     robot = s2
@@ -633,14 +639,9 @@ def dyna_chunk(
             else:  # RETURN: retrace the path walked so far
                 a = (stack_move[depth - 1] + 4) & 7
                 t = free_target(robot, a, width, height)
-            s2, out = env_step(next_node, outcome, queried, robot, a)
+            s2, out, walked, hits = _act(dynamics, task, model, robot, a, walked, hits)
             length += 1
             steps += 1
-            walked += move_cost[a]
-            if out != MOVED:
-                hits += 1
-            if learned[robot, a] < 0:
-                _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
             if out == MOVED and s2 == t:
                 if phase == WALK:
                     stack_move[depth] = a
@@ -650,36 +651,27 @@ def dyna_chunk(
                 robot = t
                 continue
             # not what the model said: new values; back to the start, or lost
-            counters[1] += 1
-            sweep_start(
-                start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap,
-                pos, key1, learned, cell_known, np.inf, counters, bounds,
-            )  # fmt: skip
+            counters[N_SURPRISES] += 1
+            sweep_start(task, values, model, np.inf, rounds)
             state[FRESH] = 1
             if phase == WALK and s2 == robot:
                 phase = RETURN
             else:  # the way back is lost: the episode is over
                 robot = s2
                 break
-        out_return[episodes] = -walked
-        out_length[episodes] = length
-        out_hits[episodes] = hits
+        log.returns[episodes] = -walked
+        log.lengths[episodes] = length
+        log.hits[episodes] = hits
         episodes += 1
         if status == UNREACHABLE:
             break
         if state[FRESH] != 1:
-            sweep_start(
-                start, goal, width, height, move_cost, octile, corner_cutting, g, tentative, heap,
-                pos, key1, learned, cell_known, np.inf, counters, bounds,
-            )  # fmt: skip
+            sweep_start(task, values, model, np.inf, rounds)
             state[FRESH] = 1
         if not g[start] < np.inf:
             status = UNREACHABLE
             break
-        if certified(
-            start, goal, width, height, move_cost, g, learned, cell_known, corner_cutting, seen,
-            stamp,
-        ):  # fmt: skip
+        if certified(task, g, model, walk.seen, walk.stamp):
             status = CONVERGED
             break
         if steps >= step_budget:
@@ -698,7 +690,7 @@ def through_bounds(start, goal, width, height, octile):
 
 
 @nb.njit(cache=True)
-def dyna_q_table(width, height, goal, octile, move_cost, g, learned, cell_known, corner_cutting):
+def dyna_q_table(task, g, model):
     """``q[s, a] = -(c_a + V(s'))`` in the learned model; a known hit stays at ``s``.
 
     ``V`` is what the last sweep computed, ``inf`` where it did not reach: the first argmax from
@@ -706,10 +698,14 @@ def dyna_q_table(width, height, goal, octile, move_cost, g, learned, cell_known,
     that would hold no finite value gets the free-space estimate ``V(s') = h(s', goal)`` instead
     (the model's optimistic guess there); a cell known to be blocked gets ``-inf`` throughout.
     """
+    width = task.width
+    height = task.height
+    move_cost = task.move_cost
+    cell_known = model.cell_known
     q = np.empty((width * height, 8))
-    offset = DELTA_ROW * width + DELTA_COL
-    goal_row = goal // width
-    goal_col = goal - goal_row * width
+    goal_row = task.goal // width
+    goal_col = task.goal - goal_row * width
+    octile = task.octile
     target = np.empty(8, dtype=np.int64)
     for row in range(height):
         for col in range(width):
@@ -720,21 +716,9 @@ def dyna_q_table(width, height, goal, octile, move_cost, g, learned, cell_known,
                 continue
             reached = False
             for a in range(8):
-                r2 = row + DELTA_ROW[a]
-                c2 = col + DELTA_COL[a]
-                t = s + offset[a]
-                if r2 < 0 or r2 >= height or c2 < 0 or c2 >= width:
+                t = _target(s, a, width, height, model, task.corner_cutting)
+                if t < 0:  # a known hit (or off the map): the robot stays
                     t = s
-                elif learned[s, a] >= 0:
-                    if learned[s, a] != WENT:
-                        t = s
-                elif cell_known[t] == BLOCKED:
-                    t = s
-                elif not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
-                    side1 = cell_known[s + DELTA_COL[a]]
-                    side2 = cell_known[s + DELTA_ROW[a] * width]
-                    if side1 == BLOCKED or side2 == BLOCKED:
-                        t = s
                 target[a] = t
                 value = g[t]
                 q[s, a] = -(move_cost[a] + value)

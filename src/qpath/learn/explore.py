@@ -1,6 +1,6 @@
 """Exploration: a seeded random generator, the action selection rules, their schedules.
 
-The selection itself is written out inside :func:`qpath.learn.kernels.q_chunk` (per step, no
+The selection itself is written out inside :func:`qpath.learn.qlearning.q_chunk` (per step, no
 nested calls); this module holds the generator, the rule codes and the schedules.
 
 * ``boltzmann`` (the paper's eq. 4): ``p(a) ∝ exp(Q(s, a) / T)``, computed stably as

@@ -52,11 +52,11 @@ from typing import Literal
 import numpy as np
 
 from ..errors import InputError
-from ..grid import CellLike, Grid, Metric
-from . import demo, dyna, kernels
+from ..grid import CellLike, Grid, Metric, distance_field
+from . import demo, dyna, model, qlearning
 from .explore import EXPLORATION_CODE, ExplorationName, Schedule, new_rng
 from .result import TrainingResult, TrainingSnapshot, greedy_path
-from .world import World, free_space_distance
+from .world import DELTA_COL, DELTA_ROW, Dynamics, World
 
 __all__ = [
     "DEFAULT_LEARNER",
@@ -474,11 +474,11 @@ def _loop(
         if progress is not None:
             snapshot = TrainingSnapshot(history.returns, history.seconds, q_table)
             progress(episodes, steps, elapsed, snapshot)
-        if status == kernels.CONVERGED:
+        if status == model.CONVERGED:
             reason = "converged"
-        elif status == kernels.UNREACHABLE:
+        elif status == model.UNREACHABLE:
             reason = "unreachable"
-        elif steps >= settings["max_env_steps"] or status == kernels.OUT_OF_STEPS:
+        elif steps >= settings["max_env_steps"] or status == model.OUT_OF_STEPS:
             reason = "max_env_steps"
         elif episodes >= settings["max_episodes"]:
             reason = "max_episodes"
@@ -521,13 +521,9 @@ def _trivial_result(spec, world, settings) -> TrainingResult:
     return _finish(spec, world, settings, q, _History(), 0, 0, 0.0, "converged", queried, {})
 
 
-def _model_arrays(cells: int):
-    return (
-        np.full((cells, 8), -1, dtype=np.int64),
-        np.full((cells, 8), -1, dtype=np.int8),
-        np.zeros(cells, dtype=np.int8),
-        np.zeros((cells, 8), dtype=np.bool_),
-    )
+def _dynamics(world: World) -> Dynamics:
+    """The world's dynamics for a kernel, with a fresh ``queried`` table."""
+    return Dynamics(world.next_node, world.outcome, np.zeros((world.cells, 8), dtype=np.bool_))
 
 
 def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) -> np.ndarray:
@@ -543,13 +539,13 @@ def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) ->
     cells = world.cells
     q = np.zeros((cells, 8))
     if init == "random":
-        kernels.random_init(q, rng, RANDOM_INIT_SCALE)
+        qlearning.random_init(q, rng, RANDOM_INIT_SCALE)
     elif init == "heuristic":
-        h = free_space_distance(world.shape, world.goal, world.metric)
+        h = distance_field(world.shape, world.cell(world.goal), world.metric).ravel()  # type: ignore[arg-type]
         rows, cols = np.divmod(np.arange(cells), width)
         for a in range(8):
-            r2 = rows + int(kernels.DELTA_ROW[a])
-            c2 = cols + int(kernels.DELTA_COL[a])
+            r2 = rows + int(DELTA_ROW[a])
+            c2 = cols + int(DELTA_COL[a])
             inside = (r2 >= 0) & (r2 < height) & (c2 >= 0) & (c2 < width)
             target = np.where(inside, r2 * width + c2, 0)
             c = float(world.move_cost[a])
@@ -567,7 +563,8 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     gamma = settings["gamma"]
     rng = new_rng(settings["seed"])
     q = initial_q(world, settings["init"], gamma, settings["hit_penalty"], rng)
-    model_next, model_out, cell_known, queried = _model_arrays(cells)
+    learned = model.QModel.empty(cells)
+    dynamics = _dynamics(world)
     cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
     disc = gamma**cost
     goal_reward = gamma ** (cost - 1.0)
@@ -578,42 +575,45 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     sched = np.append(
         Schedule(**schedule).as_array() if isinstance(schedule, dict) else np.zeros(3), -1.0
     )
-    cert = kernels.CERT_Q_BOUND if settings["init"] == "heuristic" else kernels.CERT_MODEL
-    replay = spec.replay
-    traj_len = min(settings["max_episode_steps"], REPLAY_CAPACITY) if replay else 1
-    traj_state = np.zeros(traj_len, dtype=np.int64)
-    traj_action = np.zeros(traj_len, dtype=np.int64)
+    cert = qlearning.CERT_Q_BOUND if settings["init"] == "heuristic" else qlearning.CERT_MODEL
+    traj_len = min(settings["max_episode_steps"], REPLAY_CAPACITY) if spec.replay else 1
     weights = np.zeros((cells, 9))  # cached Boltzmann weights and their reference value
     wstamp = np.full(cells + 1, -1, dtype=np.int64)  # validity per state; last: the version
     wstamp[-1] = 0
-    seen = np.zeros(cells, dtype=np.int64)
-    stamp = np.zeros(1, dtype=np.int64)
-    octile = world.metric == "octile"
+    explorer = qlearning.Explorer(rng, sched, weights, wstamp)
+    scratch = qlearning.QScratch(
+        np.zeros(cells, dtype=np.int64), np.zeros(1, dtype=np.int64),
+        np.zeros(traj_len, dtype=np.int64), np.zeros(traj_len, dtype=np.int64),
+    )  # fmt: skip
+    task = qlearning.QTask(
+        width, height, int(world.start), int(world.goal), cost, disc, goal_reward,
+        bool(world.corner_cutting), world.metric == "octile",
+    )  # fmt: skip
+    rule = qlearning.QRule(
+        float(settings["alpha"]), float(settings["hit_penalty"]), kind, bool(spec.replay), cert,
+        int(settings["max_episode_steps"]),
+    )  # fmt: skip
     stats = {"final_exploration_value": float(sched[0]) if kind else 0.0}
     demo_trans, demo_bounds = demo.stacked_transitions(demos)
-    demo_passes = demo.MAX_REPLAY_PASSES if demos else 0
+    replays = qlearning.Replays(demo_trans, demo_bounds, demo.MAX_REPLAY_PASSES if demos else 0)
     t0 = time.perf_counter()
     if demos:  # seed (and shape) with the demonstrations; their own certificate may hold now
         demo_stats, certified = demo.prepare_q_learner(
-            world, demos, q, wstamp, model_next, model_out, cell_known, settings, disc,
-            goal_reward, cert,
-        )  # fmt: skip
+            world, demos, q, wstamp, learned, settings, task, cert, scratch
+        )
         stats.update(demo_stats)
         if certified:
             seconds = time.perf_counter() - t0
             return _finish(
-                spec, world, settings, q, _History(), 0, 0, seconds, "converged", queried, stats
-            )
+                spec, world, settings, q, _History(), 0, 0, seconds, "converged",
+                dynamics.queried, stats,
+            )  # fmt: skip
     demo_seconds = time.perf_counter() - t0
 
     def run_chunk(n, budget, returns, lengths, hits):
-        return kernels.q_chunk(
-            world.next_node, world.outcome, queried, width, height, world.start, world.goal,
-            cost, disc, goal_reward, q, model_next, model_out, cell_known, rng, weights, wstamp,
-            seen, stamp, traj_state, traj_action, demo_trans, demo_bounds, demo_passes,
-            settings["alpha"], settings["hit_penalty"], kind, sched, replay, cert,
-            world.corner_cutting, octile, settings["max_episode_steps"], budget, n, returns,
-            lengths, hits,
+        return qlearning.q_chunk(
+            dynamics, task, rule, q, learned, explorer, scratch, replays, budget, n,
+            qlearning.EpisodeLog(returns, lengths, hits),
         )  # fmt: skip
 
     history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress, q)
@@ -621,8 +621,9 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     seconds += demo_seconds
     stats["final_exploration_value"] = float(sched[0]) if kind else 0.0
     return _finish(
-        spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats
-    )
+        spec, world, settings, q, history, episodes, steps, seconds, reason, dynamics.queried,
+        stats,
+    )  # fmt: skip
 
 
 def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
@@ -631,44 +632,41 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     cells = world.cells
     cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
     octile = world.metric == "octile"
-    cc = world.corner_cutting
-    learned = np.full((cells, 8), dyna.UNTRIED, dtype=np.int8)  # what each move did
-    cell_known = np.zeros(cells, dtype=np.int8)  # kernels.UNKNOWN / FREE / BLOCKED
-    queried = np.zeros((cells, 8), dtype=np.bool_)
-    g = np.empty(cells)
-    tentative = np.empty(cells)
-    heap = np.empty(cells, dtype=np.int32)
-    pos = np.empty(cells, dtype=np.int32)
-    key1 = np.empty(cells)
-    seen = np.zeros(cells, dtype=np.int64)
-    stamp = np.zeros(1, dtype=np.int64)
-    path_move = np.zeros(cells, dtype=np.int8)
-    through = dyna.through_bounds(world.start, world.goal, width, height, octile)
-    visit = np.zeros(cells, dtype=np.int32)
-    stack = np.empty(cells + 1, dtype=np.int32)
-    stack_move = np.empty(cells + 1, dtype=np.int8)
-    stack_next = np.empty(cells + 1, dtype=np.int8)
-    stack_flag = np.empty(cells + 1, dtype=np.int8)
-    done = np.zeros(cells, dtype=np.int8)  # 1: explored for good (nothing deferred below it)
-    state = np.zeros(dyna.STATE_SIZE, dtype=np.int64)  # see dyna.ROUND, ..., dyna.ACTIVE
-    bounds = np.zeros(dyna.BOUNDS_SIZE)  # see dyna.EXPLORED, ..., dyna.WALKED
-    bounds[dyna.SLACK] = dyna.FIRST_SLACK
-    bounds[dyna.GROWTH] = dyna.SLACK_GROWTH
-    bounds[dyna.CAP] = np.inf
-    counters = np.zeros(4, dtype=np.int64)
+    cc = bool(world.corner_cutting)
+    task = dyna.DynaTask(width, height, int(world.start), int(world.goal), cost, octile, cc)
+    learned = dyna.DynaModel(
+        np.full((cells, 8), dyna.UNTRIED, dtype=np.int8),  # what each move did
+        np.zeros(cells, dtype=np.int8),  # model.UNKNOWN / FREE / BLOCKED
+    )
+    dynamics = _dynamics(world)
+    values = dyna.SweepArrays(
+        np.empty(cells), np.empty(cells), np.empty(cells, dtype=np.int32),
+        np.empty(cells, dtype=np.int32), np.empty(cells),
+    )  # fmt: skip
+    walk = dyna.Walk(
+        seen=np.zeros(cells, dtype=np.int64),
+        stamp=np.zeros(1, dtype=np.int64),
+        path_move=np.zeros(cells, dtype=np.int8),
+        through=dyna.through_bounds(task.start, task.goal, width, height, octile),
+        visit=np.zeros(cells, dtype=np.int32),
+        stack=np.empty(cells + 1, dtype=np.int32),
+        stack_move=np.empty(cells + 1, dtype=np.int8),
+        stack_next=np.empty(cells + 1, dtype=np.int8),
+        stack_flag=np.empty(cells + 1, dtype=np.int8),
+        done=np.zeros(cells, dtype=np.int8),
+    )
+    rounds = dyna.Rounds.new()
+    state, bounds, counters = rounds
     demo_stats = {}
     if demos:  # told facts: their moves are known, and no round needs to look past their cost
         transitions, _ = demo.stacked_transitions(demos)
-        dyna.seed_demonstrations(transitions, width, height, learned, cell_known, cc)
+        dyna.seed_demonstrations(transitions, width, height, learned, cc)
         cheapest = min(float(cost[list(d.moves)].sum()) for d in demos)
         bounds[dyna.CAP] = cheapest * (1.0 + 1e-9) + 1e-9  # (a hair over: float sums differ)
         demo_stats = {"demo_transitions": len(transitions), "demo_model_seeded": True}
 
     def run_sweep():
-        dyna.sweep_start(
-            world.start, world.goal, width, height, cost, octile, cc, g, tentative, heap, pos,
-            key1, learned, cell_known, np.inf, counters, bounds,
-        )  # fmt: skip
+        dyna.sweep_start(task, values, learned, np.inf, rounds)
         state[dyna.FRESH] = 1
 
     run_sweep()
@@ -682,14 +680,10 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     def run_chunk(n, budget, returns, lengths, hits):
         tc = time.perf_counter()
         result = dyna.dyna_chunk(
-            world.next_node, world.outcome, queried, width, height, world.start, world.goal,
-            cost, octile, cc, g, tentative, heap, pos, key1, learned, cell_known, seen, stamp,
-            path_move, through, visit, stack, stack_move, stack_next, stack_flag, done, state,
-            bounds,
-            settings["max_episode_steps"], budget, n, returns, lengths, hits, counters,
-            allowance[0],
+            dynamics, task, learned, values, walk, rounds, settings["max_episode_steps"], budget,
+            n, qlearning.EpisodeLog(returns, lengths, hits), allowance[0],
         )  # fmt: skip
-        if result[2] == kernels.PAUSED:
+        if result[2] == model.PAUSED:
             allowance[0] = _resize(
                 allowance[0], time.perf_counter() - tc, settings,
                 low=_MIN_PAUSE_STEPS, high=_MAX_PAUSE_STEPS,
@@ -708,16 +702,17 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     t1 = time.perf_counter()
     if state[dyna.FRESH] != 1:  # stopped at a limit: values for the start
         run_sweep()
-    q = dyna.dyna_q_table(width, height, world.goal, octile, cost, g, learned, cell_known, cc)
+    q = dyna.dyna_q_table(task, values.g, learned)
     seconds += init_seconds + (time.perf_counter() - t1)
     stats = {
-        "expansions": int(counters[0]),
-        "surprises": int(counters[1]),
-        "sweeps": int(counters[2]),
-        "rounds": int(counters[3]),
-        "known_blocked_cells": int((cell_known == kernels.BLOCKED).sum()),
+        "expansions": int(counters[dyna.N_EXPANSIONS]),
+        "surprises": int(counters[dyna.N_SURPRISES]),
+        "sweeps": int(counters[dyna.N_SWEEPS]),
+        "rounds": int(counters[dyna.N_ROUNDS]),
+        "known_blocked_cells": int((learned.cell_known == model.BLOCKED).sum()),
         **demo_stats,
     }
     return _finish(
-        spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats
-    )
+        spec, world, settings, q, history, episodes, steps, seconds, reason, dynamics.queried,
+        stats,
+    )  # fmt: skip

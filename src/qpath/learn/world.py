@@ -2,18 +2,18 @@
 
 A learner may know the map's size, the start, the goal, the move costs of the metric and the
 corner rule (its own motion rules). It never reads the blocked cells: the dynamics arrays
-``next_node`` / ``outcome`` are touched by the kernels only through :func:`env_step`, called with
-the robot's current state and the action it takes, and every such call is recorded in a
-``queried`` table. The honesty tests replace every entry that was never queried with garbage and
-check that training gives the identical result.
+``next_node`` / ``outcome`` are handed to the kernels as :class:`Dynamics` and read only through
+:func:`env_step`, called with the robot's current state and the action it takes; every such call
+is recorded in the ``queried`` table. The honesty tests replace every entry that was never
+queried with garbage and check that training gives the identical result.
 
 Everything a learner may use besides that (where an untried move would land in free space, the
-obstacle-free distance to the goal) is computed here from the shape alone.
+obstacle-free distance to the goal) is computed from the shape alone (:mod:`.model`,
+:func:`qpath.grid.distance_field` on an empty map).
 """
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numba as nb
@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import CellError, InputError
 from ..grid import MOVE_DELTAS, Grid, check_metric, move_costs
 
-__all__ = ["World", "env_step", "free_space_distance"]
+__all__ = ["World"]
 
 #: Row / column offsets of the 8 moves, as plain arrays for the kernels.
 DELTA_ROW = np.ascontiguousarray(MOVE_DELTAS[:, 0], dtype=np.int64)
@@ -99,23 +99,20 @@ class World(NamedTuple):
         check_metric(self.metric)
 
 
+class Dynamics(NamedTuple):
+    """A world's dynamics as the kernels get them: ``next_node`` / ``outcome`` (``cells x 8``)
+    and the ``queried`` table that :func:`env_step` marks."""
+
+    next_node: np.ndarray
+    outcome: np.ndarray
+    queried: np.ndarray
+
+
 @nb.njit(cache=True, inline="always")
-def env_step(next_node, outcome, queried, state, action):
+def env_step(dynamics, state, action):
     """Take ``action`` in ``state``: ``(next_state, outcome_code)``; records the query.
 
     This is the only place where learner kernels read the dynamics.
     """
-    queried[state, action] = True
-    return next_node[state, action], outcome[state, action]
-
-
-def free_space_distance(shape: tuple[int, int], goal: int, metric: str) -> np.ndarray:
-    """Obstacle-free distance of every node to ``goal`` (flat, float64): octile or Chebyshev."""
-    height, width = shape
-    rows, cols = np.divmod(np.arange(height * width), width)
-    grow, gcol = divmod(int(goal), width)
-    dr, dc = np.abs(rows - grow), np.abs(cols - gcol)
-    lo, hi = np.minimum(dr, dc), np.maximum(dr, dc)
-    if metric == "steps":
-        return hi.astype(np.float64)
-    return (hi - lo) + math.sqrt(2.0) * lo
+    dynamics.queried[state, action] = True
+    return dynamics.next_node[state, action], dynamics.outcome[state, action]
