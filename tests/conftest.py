@@ -51,3 +51,47 @@ def serve_in_thread(app) -> Iterator[str]:
     finally:
         server.should_exit = True
         thread.join(20)
+
+
+# --- the paper's maps and a path check, shared by the learner tests ----------------------------
+PAPER_10X10_ROWS = [
+    "..........",
+    "..........",
+    "..#.......",
+    "S.#......G",
+    "..#.......",
+    "..#.......",
+    "..........",
+    "..........",
+    "..........",
+    "..........",
+]
+
+
+def paper_8x8():
+    """The paper's first example: empty 8x8, start node 50 = (6, 2), goal node 6 = (0, 6)."""
+    from qpath.grid import Grid
+
+    return Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
+
+
+def paper_10x10():
+    """The paper's second example as in examples/paper-10x10.txt: goal node 39 = (3, 9), a wall
+    of four obstacles across the straight line from the start."""
+    import numpy as np
+
+    from qpath.grid import Grid
+
+    blocked = np.array([[ch == "#" for ch in row] for row in PAPER_10X10_ROWS])
+    return Grid(blocked, start=(3, 0), goal=(3, 9))
+
+
+def is_legal(grid, path, corner_cutting: bool = False) -> bool:
+    """Whether every step of ``path`` (cells) is a legal move of ``grid``."""
+    import itertools
+
+    for here, there in itertools.pairwise(path):
+        moves = dict((cell, m) for m, cell in grid.neighbors(here, corner_cutting=corner_cutting))
+        if there not in moves:
+            return False
+    return True

@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from qpath.errors import NoPathError
 from qpath.grid import HIT_OBSTACLE, MOVED, Grid
 from qpath.learn import LEARNERS, World, train, train_world
 from qpath.learn.demo import (
@@ -26,8 +27,7 @@ from qpath.learn.demo import (
 from qpath.maps import random_map
 from qpath.plan import shortest_path
 
-from .conftest import SMALL_MAPS, movingai_file
-from .test_learn import _is_legal, paper_8x8, paper_10x10
+from .conftest import SMALL_MAPS, is_legal, movingai_file, paper_8x8, paper_10x10
 
 PAPER_MAPS = {"paper-8x8": paper_8x8, "paper-10x10": paper_10x10}
 #: Every learner with its defaults, and the paper's learner with the paper's settings.
@@ -47,7 +47,7 @@ def _check(result, grid, optimal, corner_cutting=False):
     assert result.converged, result.stop_reason
     assert result.reached_goal
     assert math.isclose(result.cost, optimal, abs_tol=1e-9), (result.cost, optimal)
-    assert _is_legal(grid, result.path, corner_cutting)
+    assert is_legal(grid, result.path, corner_cutting)
 
 
 def test_example_demonstrations_are_optimal_poor_and_misleading():
@@ -193,7 +193,7 @@ def test_stop_rule_with_misleading_demonstrations_never_stops_on_a_non_optimal_p
         metric = ("octile", "steps")[trial % 2]
         try:
             optimal = shortest_path(grid, metric=metric).cost
-        except Exception:
+        except NoPathError:
             continue
         demos = example_demos(grid, metric=metric)
         for seed in range(3):
@@ -209,7 +209,7 @@ def test_stop_rule_with_misleading_demonstrations_never_stops_on_a_non_optimal_p
                 if result.converged:
                     checked += 1
                     assert math.isclose(result.cost, optimal, abs_tol=1e-9), (trial, seed, kind)
-                    assert _is_legal(grid, result.path)
+                    assert is_legal(grid, result.path)
     assert checked > 0
 
 

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from qpath.errors import CellError, InputError
+from qpath.errors import CellError, InputError, NoPathError
 from qpath.grid import Grid
 from qpath.learn import (
     DEFAULT_LEARNER,
@@ -23,31 +23,7 @@ from qpath.learn import (
 from qpath.maps import random_map
 from qpath.plan import shortest_path
 
-PAPER_10X10_ROWS = [
-    "..........",
-    "..........",
-    "..#.......",
-    "S.#......G",
-    "..#.......",
-    "..#.......",
-    "..........",
-    "..........",
-    "..........",
-    "..........",
-]
-
-
-def paper_8x8() -> Grid:
-    """The paper's first example: empty 8x8, start node 50 = (6, 2), goal node 6 = (0, 6)."""
-    return Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
-
-
-def paper_10x10() -> Grid:
-    """The paper's second example as in examples/paper-10x10.txt: goal node 39 = (3, 9), a wall
-    of four obstacles across the straight line from the start."""
-    blocked = np.array([[ch == "#" for ch in row] for row in PAPER_10X10_ROWS])
-    return Grid(blocked, start=(3, 0), goal=(3, 9))
-
+from .conftest import is_legal, paper_8x8, paper_10x10
 
 PAPER_MAPS = {"paper-8x8": paper_8x8, "paper-10x10": paper_10x10}
 METRICS = ("octile", "steps")
@@ -69,14 +45,6 @@ def _optimal(grid: Grid, metric: str, corner_cutting: bool = False) -> float:
     return shortest_path(grid, metric=metric, corner_cutting=corner_cutting).cost
 
 
-def _is_legal(grid: Grid, path, corner_cutting: bool = False) -> bool:
-    for here, there in itertools.pairwise(path):
-        moves = dict((cell, m) for m, cell in grid.neighbors(here, corner_cutting=corner_cutting))
-        if there not in moves:
-            return False
-    return True
-
-
 @pytest.mark.parametrize("metric", METRICS)
 @pytest.mark.parametrize("map_name", PAPER_MAPS)
 @pytest.mark.parametrize(
@@ -93,7 +61,7 @@ def test_learner_reaches_optimal_cost_on_paper_maps_for_20_seeds(learner, init, 
             result.converged
             and result.reached_goal
             and math.isclose(result.cost, optimal, abs_tol=1e-9)
-            and _is_legal(grid, result.path)
+            and is_legal(grid, result.path)
         )
         if not ok:
             failures.append((seed, result.stop_reason, result.cost))
@@ -234,7 +202,7 @@ def test_stop_rule_never_stops_with_a_non_optimal_path(learner, init):
         metric = METRICS[trial % 2]
         try:
             optimal = _optimal(grid, metric)
-        except Exception:
+        except NoPathError:
             continue
         for seed in range(4):
             result = train(
@@ -248,7 +216,7 @@ def test_stop_rule_never_stops_with_a_non_optimal_path(learner, init):
             if result.converged:
                 checked += 1
                 assert math.isclose(result.cost, optimal, abs_tol=1e-9), (trial, seed)
-                assert _is_legal(grid, result.path)
+                assert is_legal(grid, result.path)
     assert checked > 0
 
 
@@ -420,7 +388,7 @@ def test_corner_cutting_changes_the_optimum_and_the_learner_follows():
             result = train(grid, learner=learner, corner_cutting=cc)
             assert result.converged
             assert math.isclose(result.cost, optimal, abs_tol=1e-9), (learner, cc)
-            assert _is_legal(grid, result.path, corner_cutting=cc)
+            assert is_legal(grid, result.path, corner_cutting=cc)
 
 
 _FIRST_RUN = """

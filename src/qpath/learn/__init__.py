@@ -12,6 +12,10 @@ A learner may also be shown demonstrations (:class:`Demonstration`, :func:`parse
 :func:`read_demo`; see :mod:`qpath.learn.demo`): paths checked on the map before training, whose
 transitions seed it and whose potential shapes its reward.
 
+Every setting is checked by :func:`resolve_settings` (:mod:`qpath.learn.settings`), the one
+validator that :func:`train` and the web API share; a bad one raises :class:`SettingError` (an
+:class:`~qpath.errors.InputError`) naming the field.
+
 Each learner sees the map only through a :class:`World` (size, start, goal, move costs, and the
 dynamics behind one step function). Training stops when the greedy path is *proven* optimal from
 what the learner has seen (no referee involved), or at a limit.
@@ -24,8 +28,10 @@ what the learner has seen (no referee involved), or at a limit.
 
 from .demo import DemoError, Demonstration, demo_from_cells, parse_demo, read_demo
 from .explore import EXPLORATIONS, Schedule
+from .registry import DEFAULT_LEARNER, INITS, LEARNERS, InitName, LearnerName, LearnerSpec
 from .result import STOP_REASONS, GreedyPath, TrainingResult, TrainingSnapshot, greedy_path
-from .train import DEFAULT_LEARNER, INITS, LEARNERS, LearnerSpec, train, train_world
+from .settings import SettingError, Settings, resolve_settings
+from .train import train, train_world
 from .world import World
 
 __all__ = [
@@ -37,8 +43,12 @@ __all__ = [
     "DemoError",
     "Demonstration",
     "GreedyPath",
+    "InitName",
+    "LearnerName",
     "LearnerSpec",
     "Schedule",
+    "SettingError",
+    "Settings",
     "TrainingResult",
     "TrainingSnapshot",
     "World",
@@ -46,6 +56,7 @@ __all__ = [
     "greedy_path",
     "parse_demo",
     "read_demo",
+    "resolve_settings",
     "train",
     "train_world",
 ]

@@ -46,7 +46,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from ..grid import MOVED
+from ..grid import HIT_OBSTACLE, MOVED
 from .model import (
     BLOCKED,
     CERT_TOL,
@@ -57,12 +57,9 @@ from .model import (
     RUNNING,
     SQRT2,
     UNREACHABLE,
+    bump_proves_blocked,
     distance,
     free_target,
-    is_diagonal,
-    observe_cells,
-    sift_down,
-    sift_up,
     untried_fails,
 )
 from .world import DELTA_COL, DELTA_ROW, env_step
@@ -190,8 +187,9 @@ def sweep(start, task, values, model, limit):
     optimal. ``tentative`` (the best value found so far, also the heap's second key), ``heap``,
     ``pos`` (place in the heap, ``-1`` never queued, ``-2`` expanded) and ``key1`` are scratch
     (all in ``values``, :class:`SweepArrays`); ``start`` is where the sweep is focused (the
-    task's start, or the robot). The model rule and the heap sifts are ``inline="always"``
-    helpers of :mod:`.model`.
+    task's start, or the robot). The optimistic rule is :func:`~qpath.learn.model.untried_fails`
+    (on cell values); the heap sifts are written out here on purpose: as the array-taking
+    inline helpers of :mod:`.model` they measured a few percent slower in this loop.
     """
     goal = task.goal
     width = task.width
@@ -225,7 +223,25 @@ def sweep(start, task, values, model, limit):
         size -= 1
         if size > 0:  # the last entry to the root, sifted down
             moved = heap[size]
-            i = sift_down(heap, pos, key1, tentative, size, 0, key1[moved], tentative[moved])
+            m1 = key1[moved]
+            m2 = tentative[moved]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= size:
+                    break
+                c = heap[child]
+                if child + 1 < size:
+                    d = heap[child + 1]
+                    if key1[d] < key1[c] or (key1[d] == key1[c] and tentative[d] < tentative[c]):
+                        child += 1
+                        c = d
+                if key1[c] < m1 or (key1[c] == m1 and tentative[c] < m2):
+                    heap[i] = c
+                    pos[c] = i
+                    i = child
+                else:
+                    break
             heap[i] = moved
             pos[moved] = i
         value = tentative[u]
@@ -250,7 +266,10 @@ def sweep(start, task, values, model, limit):
             if known >= 0:
                 if known != WENT:
                     continue
-            elif untried_fails(w, a, u_known, width, cell_known, corner_cutting):
+            elif untried_fails(
+                a, u_known, cell_known[w + DELTA_COL[a]], cell_known[w + DELTA_ROW[a] * width],
+                corner_cutting,
+            ):  # fmt: skip
                 continue
             cand = move_cost[a] + value
             if cand < tentative[w]:
@@ -261,36 +280,45 @@ def sweep(start, task, values, model, limit):
                 if i < 0:
                     i = size
                     size += 1
-                i = sift_up(heap, pos, key1, tentative, i, k1, cand)  # (a key only decreases)
+                while i > 0:  # sift up (a key only ever decreases)
+                    parent = (i - 1) >> 1
+                    other = heap[parent]
+                    if k1 < key1[other] or (k1 == key1[other] and cand < tentative[other]):
+                        heap[i] = other
+                        pos[other] = i
+                        i = parent
+                    else:
+                        break
                 heap[i] = w
                 pos[w] = i
     return expansions, lower
 
 
-@nb.njit(cache=True, inline="always")
-def _target(s, a, width, height, model, corner_cutting):
-    """Where the learner believes move ``a`` from ``s`` leads (the optimistic rule of
-    :mod:`.model` on ``learned``), ``-1`` = a hit."""
-    t = free_target(s, a, width, height)
-    known = model.learned[s, a]
-    if known >= 0:
-        return t if known == WENT else -1
-    if t >= 0 and untried_fails(s, a, model.cell_known[t], width, model.cell_known,
-                                corner_cutting):  # fmt: skip
-        return -1
-    return t
-
-
 @nb.njit(cache=True)
 def _best_move(s, task, g, model):
     """First move (in move order) minimising ``c + V(next)``: ``(move, next)`` or ``(-1, -1)``."""
+    width = task.width
+    height = task.height
+    move_cost = task.move_cost
+    learned = model.learned
+    cell_known = model.cell_known
     best = np.inf
     best_a = -1
     best_t = -1
     for a in range(8):
-        t = _target(s, a, task.width, task.height, model, task.corner_cutting)
+        # where the learner believes move a leads (the optimistic rule on ``learned``)
+        t = free_target(s, a, width, height)
+        known = learned[s, a]
+        if known >= 0:
+            if known != WENT:
+                t = -1
+        elif t >= 0 and untried_fails(
+            a, cell_known[t], cell_known[s + DELTA_COL[a]], cell_known[s + DELTA_ROW[a] * width],
+            task.corner_cutting,
+        ):  # fmt: skip
+            t = -1
         if t >= 0:
-            v = task.move_cost[a] + g[t]
+            v = move_cost[a] + g[t]
             if v < best:
                 best = v
                 best_a = a
@@ -358,24 +386,44 @@ def sweep_start(task, values, model, limit, rounds):
 
 
 @nb.njit(cache=True, inline="always")
-def _record(s, a, s2, out, width, height, model, corner_cutting):
+def _record(s, a, s2, out, width, height, learned, cell_known, corner_cutting):
     """Record the transition ``(s, a) -> (s2, out)``: whether the move went where free space
-    says, and the observe rule of :mod:`.model` on ``cell_known``."""
-    went = out == MOVED and s2 == free_target(s, a, width, height)
-    model.learned[s, a] = WENT if went else FAILED
-    observe_cells(s, a, s2, out, width, height, model.cell_known, corner_cutting)
+    says, and the observe rule of :mod:`.model` on ``cell_known`` (as
+    :func:`~qpath.learn.model.observe_cells` does it; written out here on purpose, with the
+    rule's inference :func:`~qpath.learn.model.bump_proves_blocked`: calling that nested inline
+    helper, which takes arrays, costs 10-15% of the step loop)."""
+    t = free_target(s, a, width, height)
+    side1 = s + DELTA_COL[a]
+    side2 = s + DELTA_ROW[a] * width
+    if (
+        out == HIT_OBSTACLE
+        and t >= 0
+        and bump_proves_blocked(
+            a, cell_known[t], cell_known[side1], cell_known[side2], corner_cutting
+        )
+    ):
+        cell_known[t] = BLOCKED
+    went = out == MOVED and s2 == t
+    learned[s, a] = WENT if went else FAILED
+    cell_known[s] = FREE
+    if 0 <= s2 < cell_known.shape[0]:
+        cell_known[s2] = FREE
+    if went and not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
+        cell_known[side1] = FREE
+        cell_known[side2] = FREE
 
 
 @nb.njit(cache=True, inline="always")
-def _act(dynamics, task, model, robot, a, walked, hits):
+def _act(next_node, outcome, queried, learned, cell_known, move_cost, width, height,
+         corner_cutting, robot, a, walked, hits):  # fmt: skip
     """One env step of move ``a`` from ``robot``, recorded in the model if it was untried:
     ``(next_state, outcome, walked, hits)`` with the cost walked and the hits updated."""
-    s2, out = env_step(dynamics, robot, a)
-    walked += task.move_cost[a]
+    s2, out = env_step(next_node, outcome, queried, robot, a)
+    walked += move_cost[a]
     if out != MOVED:
         hits += 1
-    if model.learned[robot, a] < 0:
-        _record(robot, a, s2, out, task.width, task.height, model, task.corner_cutting)
+    if learned[robot, a] < 0:
+        _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
     return s2, out, walked, hits
 
 
@@ -385,8 +433,8 @@ def seed_demonstrations(transitions, width, height, model, corner_cutting):
     in the model, as if the robot had made them: they are facts it is told, not env queries."""
     for i in range(transitions.shape[0]):
         s = transitions[i, 0]
-        _record(s, transitions[i, 1], transitions[i, 2], MOVED, width, height, model,
-                corner_cutting)  # fmt: skip
+        _record(s, transitions[i, 1], transitions[i, 2], MOVED, width, height, model.learned,
+                model.cell_known, corner_cutting)  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
@@ -398,15 +446,15 @@ def _known_outcome(u, a, t, width, learned, cell_known, corner_cutting):
     if known >= 0:
         return 1 if known == WENT else -1
     target = cell_known[t]
-    if untried_fails(u, a, target, width, cell_known, corner_cutting):
+    if target == BLOCKED:
         return -1
-    if target != FREE:
-        return 0
-    if not corner_cutting and is_diagonal(a):
+    if not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
         side1 = cell_known[u + DELTA_COL[a]]
         side2 = cell_known[u + DELTA_ROW[a] * width]
-        return 1 if side1 == FREE and side2 == FREE else 0
-    return 1
+        if untried_fails(a, target, side1, side2, corner_cutting):
+            return -1
+        return 1 if target == FREE and side1 == FREE and side2 == FREE else 0
+    return 1 if target == FREE else 0
 
 
 @nb.njit(cache=True)
@@ -422,12 +470,18 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
     :func:`env_step` per step, through the ``inline="always"`` :func:`_act`; the only calls
     that are not inlined are the sweeps and the walks of the planned path).
     """
+    next_node = dynamics.next_node
+    outcome = dynamics.outcome
+    queried = dynamics.queried
     width = task.width
     height = task.height
     start = task.start
     goal = task.goal
+    move_cost = task.move_cost
+    corner_cutting = task.corner_cutting
     g = values.g
     learned = model.learned
+    cell_known = model.cell_known
     path_move = walk.path_move
     through = walk.through
     visit = walk.visit
@@ -506,7 +560,10 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
                 a, t = _best_move(robot, task, g, model)
                 if a < 0:  # cannot happen with values for the robot; be safe
                     break
-                s2, out, walked, hits = _act(dynamics, task, model, robot, a, walked, hits)
+                s2, out, walked, hits = _act(
+                    next_node, outcome, queried, learned, cell_known, move_cost, width, height,
+                    corner_cutting, robot, a, walked, hits,
+                )  # fmt: skip
                 length += 1
                 steps += 1
                 if not (out == MOVED and s2 == t):
@@ -564,9 +621,7 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
                     if r2 < 0 or r2 >= height or c2 < 0 or c2 >= width:
                         continue
                     t = u + offset[b]
-                    known = _known_outcome(
-                        u, b, t, width, learned, model.cell_known, task.corner_cutting
-                    )
+                    known = _known_outcome(u, b, t, width, learned, cell_known, corner_cutting)
                     if known < 0:
                         continue
                     if t == goal:
@@ -608,7 +663,10 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
                         continue
                     a = (stack_move[depth - 1] + 4) & 7
                     t = stack[depth - 2]
-                s2, out, walked, hits = _act(dynamics, task, model, robot, a, walked, hits)
+                s2, out, walked, hits = _act(
+                    next_node, outcome, queried, learned, cell_known, move_cost, width, height,
+                    corner_cutting, robot, a, walked, hits,
+                )  # fmt: skip
                 length += 1
                 steps += 1
                 if out == MOVED and s2 == t:
@@ -639,7 +697,10 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
             else:  # RETURN: retrace the path walked so far
                 a = (stack_move[depth - 1] + 4) & 7
                 t = free_target(robot, a, width, height)
-            s2, out, walked, hits = _act(dynamics, task, model, robot, a, walked, hits)
+            s2, out, walked, hits = _act(
+                next_node, outcome, queried, learned, cell_known, move_cost, width, height,
+                corner_cutting, robot, a, walked, hits,
+            )  # fmt: skip
             length += 1
             steps += 1
             if out == MOVED and s2 == t:
@@ -702,6 +763,8 @@ def dyna_q_table(task, g, model):
     height = task.height
     move_cost = task.move_cost
     cell_known = model.cell_known
+    learned = model.learned
+    corner_cutting = task.corner_cutting
     q = np.empty((width * height, 8))
     goal_row = task.goal // width
     goal_col = task.goal - goal_row * width
@@ -716,8 +779,21 @@ def dyna_q_table(task, g, model):
                 continue
             reached = False
             for a in range(8):
-                t = _target(s, a, width, height, model, task.corner_cutting)
-                if t < 0:  # a known hit (or off the map): the robot stays
+                r2 = row + DELTA_ROW[a]
+                c2 = col + DELTA_COL[a]
+                t = s + DELTA_ROW[a] * width + DELTA_COL[a]
+                if r2 < 0 or r2 >= height or c2 < 0 or c2 >= width:
+                    t = s
+                elif learned[s, a] >= 0:
+                    if learned[s, a] != WENT:
+                        t = s
+                elif untried_fails(
+                    a,
+                    cell_known[t],
+                    cell_known[s + DELTA_COL[a]],
+                    cell_known[s + DELTA_ROW[a] * width],
+                    corner_cutting,
+                ):
                     t = s
                 target[a] = t
                 value = g[t]

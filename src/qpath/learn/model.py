@@ -20,8 +20,10 @@ Also here: the obstacle-free :func:`distance` (the A* heuristic), an indexed bin
 lexicographic keys (:func:`sift_up`, :func:`sift_down`, :func:`heap_set`, :func:`heap_remove`),
 the row maximum of a Q-table, and the A* lower bound :func:`model_lower_bound`.
 
-The helpers are ``inline="always"``: numba inlines them in its own IR, so a kernel that calls
-them per step pays no call and no reference counting for the arrays passed.
+The helpers are ``inline="always"`` (numba inlines them in its own IR). The rules take cell
+values, not arrays: measured in the step loops, an inline helper that takes only scalars costs
+nothing, while one that takes arrays can cost 10-30% (numba's reference counting around the
+arrays it binds), so the kernels read the cells and pass the values.
 """
 
 from __future__ import annotations
@@ -72,7 +74,7 @@ def is_diagonal(a):
     return DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def free_target(s, a, width, height):
     """Where move ``a`` from ``s`` lands in free space, ``-1`` if it leaves the map."""
     row = s // width
@@ -101,49 +103,56 @@ def distance(u, v, width, octile):
 
 # --- the two rules -------------------------------------------------------------------------------
 @nb.njit(cache=True, inline="always")
-def untried_fails(s, a, target_known, width, cell_known, corner_cutting):
-    """The optimistic rule for an *untried* move ``a`` from ``s`` into a cell inside the map
-    whose ``cell_known`` value is ``target_known``: whether it is known to fail (the target, or
-    without corner cutting a corner cell it passes, is known blocked). Otherwise it is assumed
-    to land where it would in free space."""
+def untried_fails(a, target_known, side1_known, side2_known, corner_cutting):
+    """The optimistic rule for an *untried* move ``a`` into a cell inside the map: whether it is
+    known to fail. ``target_known`` is the ``cell_known`` value of the target, ``side1_known`` /
+    ``side2_known`` those of the two cells a diagonal passes (``s + dc`` and ``s + dr * width``;
+    for an orthogonal move any cell, unused). It fails if the target, or without corner cutting
+    a corner cell, is known blocked; otherwise it is assumed to land where it would in free
+    space. (Scalars only: an inline helper that takes arrays costs numba reference counting.)"""
     if target_known == BLOCKED:
         return True
     if not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
-        if cell_known[s + DELTA_COL[a]] == BLOCKED:
-            return True
-        if cell_known[s + DELTA_ROW[a] * width] == BLOCKED:
-            return True
+        return side1_known == BLOCKED or side2_known == BLOCKED
     return False
 
 
 @nb.njit(cache=True, inline="always")
+def bump_proves_blocked(a, target_known, side1_known, side2_known, corner_cutting):
+    """The observe rule's inference: whether bumping into a cell inside the map with move ``a``
+    proves that cell blocked (its ``cell_known`` value and those of the corner cells as in
+    :func:`untried_fails`). An orthogonal bump does, and a diagonal one with corner cutting;
+    without it a diagonal bump proves it only if both corner cells are known free (it may have
+    hit a corner cell instead)."""
+    if target_known != UNKNOWN:
+        return False
+    if DELTA_ROW[a] == 0 or DELTA_COL[a] == 0 or corner_cutting:
+        return True
+    return side1_known == FREE and side2_known == FREE
+
+
+@nb.njit(cache=True, inline="always")
 def observe_cells(s, a, s2, out, width, height, cell_known, corner_cutting):
-    """The observe rule: update ``cell_known`` after the transition ``(s, a) -> (s2, out)``.
-    Returns the cell it newly proves blocked, or ``-1``."""
+    """The observe rule: update ``cell_known`` after the transition ``(s, a) -> (s2, out)``. A
+    cell the robot stood in is free, a bump may prove its target blocked
+    (:func:`bump_proves_blocked`), a legal diagonal without corner cutting passes two free
+    cells."""
     t = free_target(s, a, width, height)
-    diagonal = DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
-    blocked = -1
-    if out == HIT_OBSTACLE and t >= 0 and cell_known[t] == UNKNOWN:
-        # a bump proves the target blocked unless a diagonal may have hit a corner cell instead
-        if (
-            not diagonal
-            or corner_cutting
-            or (
-                cell_known[s + DELTA_COL[a]] == FREE
-                and cell_known[s + DELTA_ROW[a] * width] == FREE
-            )
+    side1 = s + DELTA_COL[a]
+    side2 = s + DELTA_ROW[a] * width
+    if out == HIT_OBSTACLE:
+        if t >= 0 and bump_proves_blocked(
+            a, cell_known[t], cell_known[side1], cell_known[side2], corner_cutting
         ):
-            blocked = t
-    elif out == MOVED and diagonal and not corner_cutting and s2 == t:
-        # a legal diagonal without corner cutting passes two free cells
-        cell_known[s + DELTA_COL[a]] = FREE
-        cell_known[s + DELTA_ROW[a] * width] = FREE
-    if blocked >= 0:
-        cell_known[blocked] = BLOCKED
+            cell_known[t] = BLOCKED
+    elif (
+        out == MOVED and s2 == t and not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
+    ):
+        cell_known[side1] = FREE
+        cell_known[side2] = FREE
     cell_known[s] = FREE
     if 0 <= s2 < cell_known.shape[0]:
         cell_known[s2] = FREE
-    return blocked
 
 
 @nb.njit(cache=True, inline="always")
@@ -156,18 +165,22 @@ def model_target(s, a, width, height, model, corner_cutting):
         if model.outcome[s, a] == MOVED and known == t:
             return t
         return -1
-    if t < 0 or untried_fails(s, a, model.cell_known[t], width, model.cell_known, corner_cutting):
+    if t < 0:
+        return -1
+    cell_known = model.cell_known
+    side1 = cell_known[s + DELTA_COL[a]]
+    side2 = cell_known[s + DELTA_ROW[a] * width]
+    if untried_fails(a, cell_known[t], side1, side2, corner_cutting):
         return -1
     return t
 
 
 @nb.njit(cache=True, inline="always")
 def observe(s, a, s2, out, width, height, model, corner_cutting):
-    """Record the transition ``(s, a) -> (s2, out)`` in the :class:`QModel`; return the newly
-    blocked cell (or ``-1``)."""
+    """Record the transition ``(s, a) -> (s2, out)`` in the :class:`QModel`."""
     model.next_node[s, a] = s2
     model.outcome[s, a] = out
-    return observe_cells(s, a, s2, out, width, height, model.cell_known, corner_cutting)
+    observe_cells(s, a, s2, out, width, height, model.cell_known, corner_cutting)
 
 
 # --- Q-table rows --------------------------------------------------------------------------------

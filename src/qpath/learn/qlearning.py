@@ -185,7 +185,7 @@ def _schedule_step(sched):
     sched[0] = value if value > sched[2] else sched[2]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _boltzmann_weight(value, ref, inv):
     """The cached Boltzmann weight ``exp((value - ref) / T)`` (``inv = 1 / T``): 0 below
     ``exp(-WEIGHT_EXPONENT)``, ``-1`` above ``exp(WEIGHT_EXPONENT)`` (rebuild the row)."""
@@ -195,26 +195,11 @@ def _boltzmann_weight(value, ref, inv):
     return math.exp(z) if z > -WEIGHT_EXPONENT else 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _unit(x):
     """Advance the scalar generator state ``x``: ``(new_state, uniform float in [0, 1))``."""
     x, bits = splitmix(x)
     return x, bits_to_unit(bits)
-
-
-@nb.njit(cache=True, inline="always")
-def _update(q, weights, wstamp, s, a, target, keep, alpha, use_cache, version, inv):
-    """The Q update (eq. 2) towards ``target``, with the cached Boltzmann weight of ``(s, a)``
-    kept up to date (or the row marked for a rebuild)."""
-    old = q[s, a]
-    new_value = keep * old + alpha * target
-    q[s, a] = new_value
-    if use_cache and wstamp[s] == version and new_value != old:
-        w = _boltzmann_weight(new_value, weights[s, 8], inv)
-        if w >= 0.0:
-            weights[s, a] = w
-        else:
-            wstamp[s] = -1  # far above the row's reference: rebuild on the next visit
 
 
 @nb.njit(cache=True)
@@ -259,10 +244,15 @@ def q_chunk(dynamics, task, rule, q, model, explorer, scratch, replays, step_bud
     (:func:`certified`). Returns ``(episodes, env_steps, status)``. With ``replays.passes > 0``
     the demonstrated transitions are replayed after each episode (:func:`replay_transitions`).
 
-    The per-step code calls only ``inline="always"`` helpers (numba inlines them in its IR, so
-    no call and no reference counting per step); :func:`~qpath.learn.world.env_step` is the
-    gate to the dynamics.
+    The kernel unpacks its named tuples once, at the top. Per step it calls only
+    ``inline="always"`` helpers of :mod:`.model` (the observe rule, the row max) and
+    :func:`~qpath.learn.world.env_step`, the gate to the dynamics. The Q update is written out
+    twice (the step and the backward replay) on purpose: as an inline helper it measured 20-30%
+    fewer env steps per second (``benchmarks/kernel_revisions.py``).
     """
+    next_node = dynamics.next_node
+    outcome = dynamics.outcome
+    queried = dynamics.queried
     width = task.width
     height = task.height
     start = task.start
@@ -319,7 +309,7 @@ def q_chunk(dynamics, task, rule, q, model, explorer, scratch, replays, step_bud
             elif use_cache:
                 # eq. 4, stably: the weights exp((Q(s, b) - ref) / T) are cached per state
                 # (columns 0-7; ref, the max of Q(s) when the row was built, in column 8), an
-                # update recomputes one weight (see _update), the sum is taken fresh; a row is
+                # update recomputes one weight (see below), the sum is taken fresh; a row is
                 # rebuilt on a new temperature or when its weights drift out of range
                 total = 0.0
                 if wstamp[s] == version:
@@ -358,7 +348,7 @@ def q_chunk(dynamics, task, rule, q, model, explorer, scratch, replays, step_bud
                             break
                         pick -= 1
             # --- act ---------------------------------------------------------------------------
-            s2, out = env_step(dynamics, s, a)
+            s2, out = env_step(next_node, outcome, queried, s, a)
             length += 1
             steps += 1
             # --- remember what was seen (the learned model) ----------------------------------
@@ -376,7 +366,15 @@ def q_chunk(dynamics, task, rule, q, model, explorer, scratch, replays, step_bud
                 target = reward
             else:
                 target = reward + disc[a] * row_max(q, s2)
-            _update(q, weights, wstamp, s, a, target, keep, alpha, use_cache, version, inv)
+            old = q[s, a]
+            new_value = keep * old + alpha * target
+            q[s, a] = new_value
+            if use_cache and wstamp[s] == version and new_value != old:
+                w = _boltzmann_weight(new_value, weights[s, 8], inv)
+                if w >= 0.0:
+                    weights[s, a] = w
+                else:
+                    wstamp[s] = -1  # far above the row's reference: rebuild on the next visit
             ret += discount * reward
             discount *= disc[a]
             if discount < DISCOUNT_FLOOR:
@@ -401,7 +399,15 @@ def q_chunk(dynamics, task, rule, q, model, explorer, scratch, replays, step_bud
                     target = reward + goal_reward[ra]
                 else:
                     target = reward + disc[ra] * row_max(q, s2)
-                _update(q, weights, wstamp, rs, ra, target, keep, alpha, use_cache, version, inv)
+                old = q[rs, ra]
+                new_value = keep * old + alpha * target
+                q[rs, ra] = new_value
+                if use_cache and wstamp[rs] == version and new_value != old:
+                    w = _boltzmann_weight(new_value, weights[rs, 8], inv)
+                    if w >= 0.0:
+                        weights[rs, ra] = w
+                    else:
+                        wstamp[rs] = -1
         if replays.passes > 0:  # the demonstrations stay in memory: replay them after each one
             replay_transitions(q, wstamp, replays, goal, disc, goal_reward, alpha, 1.0)
         log.returns[episodes] = ret

@@ -43,11 +43,9 @@ first episode, under the same stop rules, which may then hold after 0 episodes.
 from __future__ import annotations
 
 import inspect
-import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any
 
 import numpy as np
 
@@ -55,7 +53,16 @@ from ..errors import InputError
 from ..grid import CellLike, Grid, Metric, distance_field
 from . import demo, dyna, model, qlearning
 from .explore import EXPLORATION_CODE, ExplorationName, Schedule, new_rng
+from .registry import (
+    DEFAULT_LEARNER,
+    INITS,
+    LEARNERS,
+    InitName,
+    LearnerName,
+    LearnerSpec,
+)
 from .result import TrainingResult, TrainingSnapshot, greedy_path
+from .settings import learner_spec, resolve_settings
 from .world import DELTA_COL, DELTA_ROW, Dynamics, World
 
 __all__ = [
@@ -69,75 +76,10 @@ __all__ = [
     "train_world",
 ]
 
-LearnerName = Literal["q", "q-replay", "dyna"]
-InitName = Literal["heuristic", "zero", "random"]
-INITS: tuple[InitName, ...] = ("heuristic", "zero", "random")
 #: ``q-replay`` replays at most the last this many steps of an episode (bounded memory).
 REPLAY_CAPACITY = 1 << 20
 #: Scale of the ``random`` init: uniform in [0, RANDOM_INIT_SCALE) ("small random values").
 RANDOM_INIT_SCALE = 0.01
-
-#: Exploration schedules by init. An optimistic (heuristic) table explores by itself, so it
-#: needs little noise; zero / random tables rely on the noise to find the goal at all.
-_TEMPERATURE = {
-    "heuristic": Schedule(0.01, 0.9, 0.0),
-    "zero": Schedule(1.0, 0.95, 0.5),
-    "random": Schedule(1.0, 0.95, 0.5),
-}
-_EPSILON = {
-    "heuristic": Schedule(0.05, 0.9, 0.0),
-    "zero": Schedule(1.0, 0.95, 0.2),
-    "random": Schedule(1.0, 0.95, 0.2),
-}
-_Q_SETTINGS = ("exploration", "alpha", "gamma", "temperature", "epsilon", "init", "hit_penalty")
-
-
-@dataclass(frozen=True)
-class LearnerSpec:
-    """A registered learner: its name (used by the CLI), a one-line summary and its defaults."""
-
-    name: str
-    summary: str
-    kind: str  # "q" or "dyna"
-    replay: bool = False
-    explorations: tuple[str, ...] = ("boltzmann", "epsilon", "greedy")
-    defaults: dict = field(default_factory=dict)
-
-
-_Q_DEFAULTS = {
-    "exploration": "boltzmann",
-    "alpha": 0.99,
-    "gamma": 0.9,
-    "init": "heuristic",
-    "hit_penalty": 1.0,
-    "max_episodes": 100_000,
-    "max_env_steps": 100_000_000,
-}
-
-LEARNERS: dict[str, LearnerSpec] = {
-    "q": LearnerSpec(
-        "q",
-        "the paper's one-step Q-learning (eq. 2) with Boltzmann exploration (eq. 4)",
-        "q",
-        defaults=dict(_Q_DEFAULTS),
-    ),
-    "q-replay": LearnerSpec(
-        "q-replay",
-        "Q-learning plus backward replay of each finished episode (Lin 1992)",
-        "q",
-        replay=True,
-        defaults=dict(_Q_DEFAULTS),
-    ),
-    "dyna": LearnerSpec(
-        "dyna",
-        "Dyna on its learned (optimistic) model: explores in growing cost bounds, "
-        "prioritized sweeps prove the optimal path",
-        "dyna",
-        explorations=("greedy",),
-        defaults={"exploration": "greedy", "max_episodes": 10_000, "max_env_steps": 100_000_000},
-    ),
-}
-DEFAULT_LEARNER: LearnerName = "dyna"
 
 #: ``progress(episodes, env_steps, seconds)``, or with a fourth parameter, the
 #: :class:`~qpath.learn.TrainingSnapshot` of the training so far.
@@ -223,9 +165,7 @@ def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> T
     if not isinstance(world, World):
         raise InputError(f"world must be a World, got {type(world).__name__}")
     world.check()
-    if not isinstance(learner, str) or learner not in LEARNERS:
-        raise InputError(f"unknown learner {learner!r}; choose one of {', '.join(LEARNERS)}")
-    spec = LEARNERS[learner]
+    spec = learner_spec(learner)
     progress = _progress_with_snapshot(options.pop("progress", None))
     demos = demo.check_for_world(options.pop("demos", None), world)
     shaping = options.pop("demo_shaping", None)
@@ -272,127 +212,14 @@ def _make_ready(kind: str, with_demos: bool) -> None:
 
 
 # --- settings ------------------------------------------------------------------------------------
-def _number(value, name: str, *, low: float, high: float, low_open: bool, high_open: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(f"{name} must be a number, got {value!r}")
-    value = float(value)
-    ok = math.isfinite(value) and (value > low if low_open else value >= low)
-    ok = ok and (value < high if high_open else value <= high)
-    if not ok:
-        left = "(" if low_open else "["
-        right = ")" if high_open else "]"
-        raise InputError(f"{name} must be in {left}{low:g}, {high:g}{right}, got {value!r}")
-    return value
-
-
-def _count(value, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise InputError(f"{name} must be a positive whole number, got {value!r}")
-    return int(value)
-
-
-def _resolve(spec: LearnerSpec, world: World, options: dict) -> dict:
-    unknown = (
-        set(options)
-        - {*_Q_SETTINGS, "seed", "max_episodes", "max_env_steps"}
-        - {
-            "time_limit",
-            "max_episode_steps",
-        }
-    )
-    if unknown:
-        raise InputError(f"unknown training option(s): {', '.join(sorted(unknown))}")
-    d = spec.defaults
-    out: dict = {"learner": spec.name, "metric": world.metric}
+def _resolve(spec: LearnerSpec, world: World, options: dict[str, Any]) -> dict[str, Any]:
+    """The run's settings: the map set-up, then every learner setting (:mod:`.settings`)."""
+    resolved = resolve_settings(spec.name, cells=world.cells, **options)
+    out: dict[str, Any] = {"learner": spec.name, "metric": world.metric}
     out["corner_cutting"] = bool(world.corner_cutting)
     out["start"] = list(world.cell(world.start))
     out["goal"] = list(world.cell(world.goal))
-    exploration = options.get("exploration")
-    exploration = d["exploration"] if exploration is None else exploration
-    if exploration not in spec.explorations:
-        if spec.kind == "dyna":
-            raise InputError(
-                f"exploration {exploration!r} does not apply to learner 'dyna': it explores by "
-                "optimism (untried moves assumed free) and acts greedily; leave exploration unset"
-            )
-        raise InputError(
-            f"unknown exploration {exploration!r}; choose one of {', '.join(spec.explorations)}"
-        )
-    out["exploration"] = exploration
-    if spec.kind == "dyna":
-        given = [k for k in _Q_SETTINGS if k != "exploration" and options.get(k) is not None]
-        if given:
-            raise InputError(
-                f"{', '.join(given)} do(es) not apply to learner 'dyna' (it plans with "
-                "undiscounted costs on its learned model)"
-            )
-    else:
-        alpha = options.get("alpha")
-        gamma = options.get("gamma")
-        penalty = options.get("hit_penalty")
-        init = options.get("init")
-        out["alpha"] = _number(
-            d["alpha"] if alpha is None else alpha,
-            "alpha",
-            low=0,
-            high=1,
-            low_open=True,
-            high_open=False,
-        )
-        out["gamma"] = _number(
-            d["gamma"] if gamma is None else gamma,
-            "gamma",
-            low=0,
-            high=1,
-            low_open=True,
-            high_open=True,
-        )
-        out["hit_penalty"] = _number(
-            d["hit_penalty"] if penalty is None else penalty,
-            "hit_penalty",
-            low=0,
-            high=1e6,
-            low_open=False,
-            high_open=False,
-        )
-        init = d["init"] if init is None else init
-        if init not in INITS:
-            raise InputError(f"unknown init {init!r}; choose one of {', '.join(INITS)}")
-        out["init"] = init
-        temperature = options.get("temperature")
-        epsilon = options.get("epsilon")
-        if temperature is not None and exploration != "boltzmann":
-            raise InputError("temperature applies only to exploration='boltzmann'")
-        if epsilon is not None and exploration != "epsilon":
-            raise InputError("epsilon applies only to exploration='epsilon'")
-        out["temperature"] = None
-        out["epsilon"] = None
-        if exploration == "boltzmann":
-            out["temperature"] = Schedule.parse(
-                temperature, "temperature", _TEMPERATURE[init]
-            ).to_json()
-        elif exploration == "epsilon":
-            out["epsilon"] = Schedule.parse(epsilon, "epsilon", _EPSILON[init], upper=1.0).to_json()
-    seed = options.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
-        raise InputError(f"seed must be a whole number in 0 .. 2**64-1, got {seed!r}")
-    out["seed"] = int(seed)
-    for name in ("max_episodes", "max_env_steps"):
-        value = options.get(name)
-        out[name] = _count(d[name] if value is None else value, name)
-    steps = options.get("max_episode_steps")
-    if steps is None:
-        # a Q learner's episode may wander (100 steps a cell, capped); dyna's robot walks
-        # at most a few times the map before its model proves the goal or its absence
-        if spec.kind == "q":
-            steps = min(100 * world.cells + 1000, 10_000_000)
-        else:
-            steps = 20 * world.cells + 1000
-    out["max_episode_steps"] = _count(steps, "max_episode_steps")
-    limit = options.get("time_limit")
-    if limit is not None:
-        limit = _number(limit, "time_limit", low=0, high=1e9, low_open=True, high_open=False)
-    out["time_limit"] = limit
+    out.update((key, value) for key, value in resolved.items() if key != "learner")
     return out
 
 

@@ -109,10 +109,10 @@ class Dynamics(NamedTuple):
 
 
 @nb.njit(cache=True, inline="always")
-def env_step(dynamics, state, action):
+def env_step(next_node, outcome, queried, state, action):
     """Take ``action`` in ``state``: ``(next_state, outcome_code)``; records the query.
 
     This is the only place where learner kernels read the dynamics.
     """
-    dynamics.queried[state, action] = True
-    return dynamics.next_node[state, action], dynamics.outcome[state, action]
+    queried[state, action] = True
+    return next_node[state, action], outcome[state, action]

@@ -12,11 +12,21 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StrictStr
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictFloat,
+    StrictInt,
+    StrictStr,
+    model_validator,
+)
 
 from ..errors import InputError
 from ..grid import Grid, parse_cell
 from ..learn import DEFAULT_LEARNER, EXPLORATIONS, INITS, LEARNERS, Demonstration, demo_from_cells
+from ..learn.settings import SETTING_NAMES, SettingError, resolve_settings
 
 __all__ = [
     "HARD_MAX_SIDE",
@@ -250,6 +260,17 @@ class RunIn(MapIn):
         "seeded with their moves, 'dyna' starts with their moves known and explores no further "
         "than their cost",
     )
+
+    @model_validator(mode="after")
+    def _learner_settings(self) -> RunIn:
+        """What the fields cannot check alone (a setting the learner does not take, a schedule
+        out of range), checked by the learners' own validator
+        (:func:`qpath.learn.settings.resolve_settings`): a :class:`FieldError` naming the field."""
+        try:
+            resolve_settings(self.learner, **{name: getattr(self, name) for name in SETTING_NAMES})
+        except SettingError as exc:
+            raise FieldError(("body", exc.field), str(exc)) from None
+        return self
 
 
 class RunCreated(BaseModel):
