@@ -17,67 +17,9 @@ Two layers, kept apart on purpose (DESIGN.md, honesty rules):
   still never reads the blocked cells; a demonstrated transition is not an env query (it is not
   marked in ``queried``).
 
-How the learners use a demonstration
-------------------------------------
-*Seeding*. The Q learners' model (the task model the paper's robot learns from its repeated
-attempts) starts with the demonstrated transitions as seen (the demonstrated cells known free).
-They replay the demonstrations backwards with their own update (eq. 2, their ``alpha``) until
-the values along them settle, before the first episode and again after every episode (the
-demonstrations stay in memory, as in DQfD's replay buffer, Hester et al., AAAI 2018): the
-Q-table holds what the demonstration shows, as if the robot had walked it. If the learner's own
-stop certificate already holds after seeding (an optimal demonstration whose cost equals the
-learner's lower bound, e.g. on an obstacle-free stretch), training ends after 0 episodes and 0
-env steps.
-
-*Shaping* (the reward learned from the demonstration, the paper's "the robot learns a reward
-function from the demonstration"). Potential-based shaping, ``F(s, a, s') = gamma**c Phi(s') -
-Phi(s)`` added to the reward, leaves the optimal policies unchanged (Ng, Harada & Russell,
-"Policy invariance under reward transformations: theory and application to reward shaping",
-ICML 1999), and for Q-learning it is the same as starting from ``Q0(s, a) + Phi(s)`` and learning
-from the unshaped reward, given the same experience (Wiewiora, "Potential-based shaping and
-Q-value initialization are equivalent", JAIR 19, 2003). qpath applies it in that second form, so
-the table it keeps *is* the unshaped Q-table: the greedy policy, the reported returns and the
-stop certificate are in unshaped terms, and Q-learning converges to ``Q*`` from any initial
-table (in this deterministic world, every move tried often enough). Two potentials, scaled by
-``demo_shaping`` (default 0.5):
-
-* the state potential :func:`demo_potential`, ``Phi(s) = shaping * gamma ** (D(s) - 1)`` with
-  ``D(s) = min_k (d_free(s, s_k) + L_k)`` over the demonstrated cells ``s_k`` (``L_k`` the
-  demonstration's remaining cost from ``s_k``, ``d_free`` the obstacle-free distance, known
-  from the map's size alone): high near the demonstration, rising along it towards the goal
-  (at least the demonstrated value ``shaping * gamma ** (L_k - 1)`` on it), ``Phi(goal) = 0``
-  (terminal);
-* look-ahead advice, a state-action potential (Wiewiora, Cottrell & Elkan, "Principled methods
-  for advising reinforcement learning agents", ICML 2003), :func:`demo_advice`: ``-0.1 *
-  shaping`` on every move *not* demonstrated at a demonstrated state. A state potential cannot
-  rank the moves of one state (it shifts them all alike); the advice makes the demonstrated move
-  the greedy one there, above the ``random`` init's noise (0.01), until experience says
-  otherwise.
-
-Shaping applies to the ``zero`` / ``random`` inits. Their stop rule (the greedy path over seen
-transitions costs what A* finds in the learner's optimistic model, a lower bound) does not read
-the Q-values, so no potential can make it stop on a non-optimal path. The ``heuristic`` init is
-not shaped: its stop rule (realised return equals ``max Q(start)``) needs the table to stay an
-upper bound of ``Q*``, and a demonstration only proves *lower* bounds (its own return), so no
-potential from it can tighten that table and one that lowered it would void the certificate.
-It gets the seeding, and, for the certificate before the first episode, among moves its table
-ranks equal the demonstrated one wins: that first replay raises a demonstrated move's target by
-a relative ``1e-13`` (at most ``1e-10`` compounded, far below the certificate's tolerance of
-``1e-9``; a raised upper bound is still an upper bound). Later replays do not raise it, so the
-tie-break washes out once the robot acts.
-
-A poor or misleading demonstration (a detour, a dead end) cannot break optimality: the stop
-rules only accept a greedy path proven optimal from what the learner has seen, and demonstrated
-transitions are true. It can only cost episodes, as misleading advice does.
-
-``dyna`` plans with undiscounted costs on an optimistic model (untried moves assumed free), so a
-demonstration's moves tell it little it does not already assume; what it gains is a *known*
-path: its model starts with the demonstrated transitions (their cells known free, their moves
-known, so it need not try them), and no exploration round looks past the cheapest
-demonstration's cost, since the region within it already holds that path
-(:func:`~qpath.learn.dyna.seed_demonstrations`, ``bounds[CAP]``; ``stats['demo_model_seeded']``
-is ``True``). Its proof is unchanged: the path it walks must cost what its model's value of the
-start says, so a poor demonstration only caps the search higher.
+How the learners use a demonstration (seeding, potential-based shaping, look-ahead advice, the
+``heuristic`` init's tie-break, ``dyna``'s known path and capped rounds) and why no demonstration
+can make a learner stop on a non-optimal path is explained in ``docs/demonstrations.md``.
 
 >>> from qpath.grid import Grid
 >>> grid = Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
@@ -105,7 +47,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import CellError, InputError
-from ..grid import MOVE_DELTAS, MOVED, Cell, Grid, move_costs, parse_cell
+from ..grid import MOVE_DELTAS, MOVED, Cell, CellLike, Grid, Metric, move_costs, parse_cell
 from . import model, qlearning
 from .world import World
 
@@ -343,16 +285,22 @@ def demo_from_cells(
     return _validate(parsed, [None] * len(parsed), grid, start, goal, corner_cutting, source)
 
 
+def _skip(pattern: re.Pattern[str], text: str, index: int) -> int:
+    """Where ``pattern`` (which matches the empty string too) stops matching from ``index``."""
+    match = pattern.match(text, index)
+    return index if match is None else match.end()
+
+
 def _json_lines(text: str, count: int) -> list[int]:
     """The 1-based line of each element of the top-level JSON list in ``text`` (valid JSON)."""
     decoder = json.JSONDecoder()
     skip = re.compile(r"[\s,]*")
-    index = skip.match(text, text.index("[") + 1).end()
+    index = _skip(skip, text, text.index("[") + 1)
     lines = []
     for _ in range(count):
         lines.append(text.count("\n", 0, index) + 1)
         _, index = decoder.raw_decode(text, index)
-        index = skip.match(text, index).end()
+        index = _skip(skip, text, index)
     return lines
 
 
@@ -419,11 +367,11 @@ def read_demo(
 
 def demo_via(
     grid: Grid,
-    waypoints: Sequence = (),
+    waypoints: Sequence[CellLike] = (),
     *,
-    start=None,
-    goal=None,
-    metric: str = "octile",
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
+    metric: Metric = "octile",
     corner_cutting: bool = False,
     source: str | None = None,
 ) -> Demonstration:
@@ -434,15 +382,14 @@ def demo_via(
     from ..plan import shortest_path
 
     _check_grid(grid)
-    start = grid.parse_cell(grid.start if start is None else start, what="start")
-    goal = grid.parse_cell(grid.goal if goal is None else goal, what="goal")
-    stops = [start, *(grid.parse_cell(w, what="waypoint") for w in waypoints), goal]
-    cells: list[Cell] = [start]
+    start_cell, goal_cell = grid.endpoints(start, goal)
+    stops = [start_cell, *(grid.parse_cell(w, what="waypoint") for w in waypoints), goal_cell]
+    cells: list[Cell] = [start_cell]
     for here, there in itertools.pairwise(stops):
         leg = shortest_path(grid, here, there, metric=metric, corner_cutting=corner_cutting)
         cells.extend(leg.path[1:])
     return demo_from_cells(
-        cells, grid, start=start, goal=goal, corner_cutting=corner_cutting, source=source
+        cells, grid, start=start_cell, goal=goal_cell, corner_cutting=corner_cutting, source=source
     )
 
 
@@ -464,9 +411,9 @@ def shortcut_cost(demo: Demonstration, metric: str = "octile") -> float:
 def example_demos(
     grid: Grid,
     *,
-    start=None,
-    goal=None,
-    metric: str = "octile",
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
+    metric: Metric = "octile",
     corner_cutting: bool = False,
     candidates: int = 16,
 ) -> dict[str, Demonstration]:
@@ -486,18 +433,18 @@ def example_demos(
     from ..plan import cost_to_goal
 
     _check_grid(grid)
-    start = grid.parse_cell(grid.start if start is None else start, what="start")
-    goal = grid.parse_cell(grid.goal if goal is None else goal, what="goal")
-    options = {"metric": metric, "corner_cutting": corner_cutting}
-    to_start = cost_to_goal(grid, start, **options).ravel()
-    to_goal = cost_to_goal(grid, goal, **options).ravel()
-    detour = to_start + to_goal
-    optimal = detour[grid.node(start)]
+    start_cell, goal_cell = grid.endpoints(start, goal)
+    to_start = cost_to_goal(grid, start_cell, metric=metric, corner_cutting=corner_cutting)
+    to_goal = cost_to_goal(grid, goal_cell, metric=metric, corner_cutting=corner_cutting)
+    detour = to_start.ravel() + to_goal.ravel()
+    optimal = detour[grid.node(start_cell)]
     reachable = np.isfinite(detour)
-    if not reachable[grid.node(goal)]:
+    if not reachable[grid.node(goal_cell)]:
         from ..errors import NoPathError
 
-        raise NoPathError(f"no path from {start} to {goal}: no demonstration can be shown")
+        raise NoPathError(
+            f"no path from {start_cell} to {goal_cell}: no demonstration can be shown"
+        )
     legal = grid.transitions(corner_cutting=corner_cutting).outcome == MOVED
     dead_ends = reachable & (legal.sum(axis=1) <= 3)
     open_cells = reachable & ~dead_ends if (reachable & ~dead_ends).any() else reachable
@@ -506,13 +453,19 @@ def example_demos(
     def best(mask, order_key, score):
         nodes = np.flatnonzero(mask)
         nodes = nodes[np.argsort(order_key(detour[nodes]), kind="stable")][:candidates]
-        shown = [demo_via(grid, [grid.cell(n)], start=start, goal=goal, **options) for n in nodes]
+        shown = [
+            demo_via(grid, [grid.cell(n)], start=start_cell, goal=goal_cell, metric=metric,
+                     corner_cutting=corner_cutting)
+            for n in nodes
+        ]  # fmt: skip
         return min(shown, key=lambda d: score(shortcut_cost(d, metric)))
 
     aim = 1.5 * optimal
     poor = best(open_cells, lambda x: np.abs(x - aim), lambda c: abs(c - aim))
     misleading = best(pool, lambda x: -x, lambda c: -c)
-    optimal_demo = demo_via(grid, (), start=start, goal=goal, **options)
+    optimal_demo = demo_via(
+        grid, (), start=start_cell, goal=goal_cell, metric=metric, corner_cutting=corner_cutting
+    )
     shown = {"optimal": optimal_demo, "poor": poor, "misleading": misleading}
     return {name: replace(demo, source=name) for name, demo in shown.items()}
 
@@ -649,7 +602,7 @@ def demo_advice(cells: int, transitions: np.ndarray, weight: float) -> np.ndarra
     shown = np.zeros((cells, 8), dtype=bool)
     shown[transitions[:, 0], transitions[:, 1]] = True
     advice = np.zeros((cells, 8))
-    advice[shown.any(axis=1)[:, None] & ~shown] = -float(weight)
+    advice[np.any(shown, axis=1)[:, None] & ~shown] = -float(weight)
     return advice
 
 

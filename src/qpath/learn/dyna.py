@@ -56,8 +56,8 @@ from .model import (
     PAUSED,
     RUNNING,
     SQRT2,
+    UNKNOWN,
     UNREACHABLE,
-    bump_proves_blocked,
     distance,
     free_target,
     untried_fails,
@@ -388,43 +388,25 @@ def sweep_start(task, values, model, limit, rounds):
 @nb.njit(cache=True, inline="always")
 def _record(s, a, s2, out, width, height, learned, cell_known, corner_cutting):
     """Record the transition ``(s, a) -> (s2, out)``: whether the move went where free space
-    says, and the observe rule of :mod:`.model` on ``cell_known`` (as
-    :func:`~qpath.learn.model.observe_cells` does it; written out here on purpose, with the
-    rule's inference :func:`~qpath.learn.model.bump_proves_blocked`: calling that nested inline
-    helper, which takes arrays, costs 10-15% of the step loop)."""
+    says, and the observe rule on ``cell_known`` (the same update as
+    :func:`~qpath.learn.model.observe_cells`, written out here: calling that helper from this
+    inline function measured about 10% slower in dyna's step loop)."""
     t = free_target(s, a, width, height)
-    side1 = s + DELTA_COL[a]
-    side2 = s + DELTA_ROW[a] * width
-    if (
-        out == HIT_OBSTACLE
-        and t >= 0
-        and bump_proves_blocked(
-            a, cell_known[t], cell_known[side1], cell_known[side2], corner_cutting
+    diagonal = DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
+    if out == HIT_OBSTACLE and t >= 0 and cell_known[t] == UNKNOWN:
+        # a bump proves the target blocked unless a diagonal may have hit a corner cell instead
+        corners_free = (
+            cell_known[s + DELTA_COL[a]] == FREE and cell_known[s + DELTA_ROW[a] * width] == FREE
         )
-    ):
-        cell_known[t] = BLOCKED
-    went = out == MOVED and s2 == t
-    learned[s, a] = WENT if went else FAILED
+        if not diagonal or corner_cutting or corners_free:
+            cell_known[t] = BLOCKED
+    learned[s, a] = WENT if out == MOVED and s2 == t else FAILED
     cell_known[s] = FREE
     if 0 <= s2 < cell_known.shape[0]:
         cell_known[s2] = FREE
-    if went and not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0:
-        cell_known[side1] = FREE
-        cell_known[side2] = FREE
-
-
-@nb.njit(cache=True, inline="always")
-def _act(next_node, outcome, queried, learned, cell_known, move_cost, width, height,
-         corner_cutting, robot, a, walked, hits):  # fmt: skip
-    """One env step of move ``a`` from ``robot``, recorded in the model if it was untried:
-    ``(next_state, outcome, walked, hits)`` with the cost walked and the hits updated."""
-    s2, out = env_step(next_node, outcome, queried, robot, a)
-    walked += move_cost[a]
-    if out != MOVED:
-        hits += 1
-    if learned[robot, a] < 0:
-        _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
-    return s2, out, walked, hits
+    if out == MOVED and diagonal and not corner_cutting and s2 == t:
+        cell_known[s + DELTA_COL[a]] = FREE
+        cell_known[s + DELTA_ROW[a] * width] = FREE
 
 
 @nb.njit(cache=True)
@@ -467,8 +449,9 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
     stopped, so pausing changes nothing but when the caller gets control back.
     ``rounds`` (:class:`Rounds`) carries the rounds over chunks (see :data:`EXPLORED`,
     :data:`ROUND`, :data:`N_EXPANSIONS`). Every step of every phase is written out here (one
-    :func:`env_step` per step, through the ``inline="always"`` :func:`_act`; the only calls
-    that are not inlined are the sweeps and the walks of the planned path).
+    :func:`env_step` per step and :func:`_record`); the step's five lines stand in three phases
+    on purpose: as an ``inline="always"`` helper taking the arrays they measured about 10% fewer
+    env steps per second.
     """
     next_node = dynamics.next_node
     outcome = dynamics.outcome
@@ -560,10 +543,12 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
                 a, t = _best_move(robot, task, g, model)
                 if a < 0:  # cannot happen with values for the robot; be safe
                     break
-                s2, out, walked, hits = _act(
-                    next_node, outcome, queried, learned, cell_known, move_cost, width, height,
-                    corner_cutting, robot, a, walked, hits,
-                )  # fmt: skip
+                s2, out = env_step(next_node, outcome, queried, robot, a)
+                walked += move_cost[a]
+                if out != MOVED:
+                    hits += 1
+                if learned[robot, a] < 0:
+                    _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
                 length += 1
                 steps += 1
                 if not (out == MOVED and s2 == t):
@@ -663,10 +648,12 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
                         continue
                     a = (stack_move[depth - 1] + 4) & 7
                     t = stack[depth - 2]
-                s2, out, walked, hits = _act(
-                    next_node, outcome, queried, learned, cell_known, move_cost, width, height,
-                    corner_cutting, robot, a, walked, hits,
-                )  # fmt: skip
+                s2, out = env_step(next_node, outcome, queried, robot, a)
+                walked += move_cost[a]
+                if out != MOVED:
+                    hits += 1
+                if learned[robot, a] < 0:
+                    _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
                 length += 1
                 steps += 1
                 if out == MOVED and s2 == t:
@@ -697,10 +684,12 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
             else:  # RETURN: retrace the path walked so far
                 a = (stack_move[depth - 1] + 4) & 7
                 t = free_target(robot, a, width, height)
-            s2, out, walked, hits = _act(
-                next_node, outcome, queried, learned, cell_known, move_cost, width, height,
-                corner_cutting, robot, a, walked, hits,
-            )  # fmt: skip
+            s2, out = env_step(next_node, outcome, queried, robot, a)
+            walked += move_cost[a]
+            if out != MOVED:
+                hits += 1
+            if learned[robot, a] < 0:
+                _record(robot, a, s2, out, width, height, learned, cell_known, corner_cutting)
             length += 1
             steps += 1
             if out == MOVED and s2 == t:

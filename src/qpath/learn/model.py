@@ -74,7 +74,7 @@ def is_diagonal(a):
     return DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def free_target(s, a, width, height):
     """Where move ``a`` from ``s`` lands in free space, ``-1`` if it leaves the map."""
     row = s // width
@@ -118,38 +118,26 @@ def untried_fails(a, target_known, side1_known, side2_known, corner_cutting):
 
 
 @nb.njit(cache=True, inline="always")
-def bump_proves_blocked(a, target_known, side1_known, side2_known, corner_cutting):
-    """The observe rule's inference: whether bumping into a cell inside the map with move ``a``
-    proves that cell blocked (its ``cell_known`` value and those of the corner cells as in
-    :func:`untried_fails`). An orthogonal bump does, and a diagonal one with corner cutting;
-    without it a diagonal bump proves it only if both corner cells are known free (it may have
-    hit a corner cell instead)."""
-    if target_known != UNKNOWN:
-        return False
-    if DELTA_ROW[a] == 0 or DELTA_COL[a] == 0 or corner_cutting:
-        return True
-    return side1_known == FREE and side2_known == FREE
-
-
-@nb.njit(cache=True, inline="always")
 def observe_cells(s, a, s2, out, width, height, cell_known, corner_cutting):
     """The observe rule: update ``cell_known`` after the transition ``(s, a) -> (s2, out)``. A
-    cell the robot stood in is free, a bump may prove its target blocked
-    (:func:`bump_proves_blocked`), a legal diagonal without corner cutting passes two free
-    cells."""
+    cell the robot stood in is free; a bump proves its target blocked if it was orthogonal, or
+    diagonal with corner cutting, or diagonal past two cells known free (else it may have hit a
+    corner cell instead); a legal diagonal without corner cutting passes two free cells."""
     t = free_target(s, a, width, height)
-    side1 = s + DELTA_COL[a]
-    side2 = s + DELTA_ROW[a] * width
-    if out == HIT_OBSTACLE:
-        if t >= 0 and bump_proves_blocked(
-            a, cell_known[t], cell_known[side1], cell_known[side2], corner_cutting
+    diagonal = DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
+    if out == HIT_OBSTACLE and t >= 0 and cell_known[t] == UNKNOWN:
+        if (
+            not diagonal
+            or corner_cutting
+            or (
+                cell_known[s + DELTA_COL[a]] == FREE
+                and cell_known[s + DELTA_ROW[a] * width] == FREE
+            )
         ):
             cell_known[t] = BLOCKED
-    elif (
-        out == MOVED and s2 == t and not corner_cutting and DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
-    ):
-        cell_known[side1] = FREE
-        cell_known[side2] = FREE
+    elif out == MOVED and diagonal and not corner_cutting and s2 == t:
+        cell_known[s + DELTA_COL[a]] = FREE
+        cell_known[s + DELTA_ROW[a] * width] = FREE
     cell_known[s] = FREE
     if 0 <= s2 < cell_known.shape[0]:
         cell_known[s2] = FREE

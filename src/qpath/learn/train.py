@@ -1,4 +1,4 @@
-"""Training: the learner registry, settings, and the chunked loop around the numba kernels.
+"""Training: :func:`train` and the chunked loop around the numba kernels.
 
 Whole episodes run inside numba kernels; Python only loops over chunks of episodes (for the time
 limit, the progress callback and per-episode timing: each chunk is timed and its time spread
@@ -9,15 +9,10 @@ and the progress callback hold inside an episode too, and a run stopped there co
 cut short. :func:`train` builds the :class:`World` from the map and hands only the world to the
 learner.
 
-Rewards (``q``, ``q-replay``)
-    ``-hit_penalty`` (default 1, the paper's "negative reward" for a wall or obstacle hit) for a
-    bump, ``gamma ** (c - 1)`` for the move of cost ``c`` that reaches the goal, 0 otherwise; a
-    move is discounted by ``gamma ** c`` (semi-Markov: a diagonal takes sqrt 2 time units).
-    Then ``Q*(s, a) = gamma ** (c_a + d(s') - 1)``, so the greedy policy of ``Q*`` follows a
-    shortest path in either metric; under ``steps`` (every ``c = 1``) this is exactly the
-    paper's scheme: reward 1 at the goal, discount ``gamma``. Defaults: the paper's
-    ``alpha = 0.99``, ``gamma = 0.9``, Boltzmann exploration; the init defaults to ``heuristic``
-    (optimistic), ``init='random'`` / ``'zero'`` give the paper's own setting.
+Rewards (``q``, ``q-replay``): the scheme is described once, in :mod:`qpath.learn.qlearning`.
+Defaults: the paper's ``alpha = 0.99``, ``gamma = 0.9``, Boltzmann exploration; the init
+defaults to ``heuristic`` (optimistic), ``init='random'`` / ``'zero'`` give the paper's own
+setting. Every setting is checked by :func:`qpath.learn.settings.resolve_settings`.
 
 Stop rule: training stops only on a *proof* that the greedy path is optimal, built from what the
 learner has seen (the referee is never consulted). The greedy path (first best move) is followed
@@ -44,7 +39,7 @@ from __future__ import annotations
 
 import inspect
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -97,8 +92,8 @@ def train(
     exploration: ExplorationName | None = None,
     alpha: float | None = None,
     gamma: float | None = None,
-    temperature=None,
-    epsilon=None,
+    temperature: float | Sequence[float] | Schedule | None = None,
+    epsilon: float | Sequence[float] | Schedule | None = None,
     init: InitName | None = None,
     hit_penalty: float | None = None,
     seed: int = 0,
@@ -106,7 +101,7 @@ def train(
     max_env_steps: int | None = None,
     time_limit: float | None = None,
     max_episode_steps: int | None = None,
-    demos=None,
+    demos: Sequence[demo.Demonstration | Sequence[CellLike]] | None = None,
     demo_shaping: float | None = None,
     progress: ProgressFn | None = None,
 ) -> TrainingResult:
@@ -160,7 +155,9 @@ def train(
     )
 
 
-def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> TrainingResult:
+def train_world(
+    world: World, *, learner: LearnerName = DEFAULT_LEARNER, **options: Any
+) -> TrainingResult:
     """:func:`train` on a prepared :class:`World` (same options except the map-related ones)."""
     if not isinstance(world, World):
         raise InputError(f"world must be a World, got {type(world).__name__}")
@@ -203,12 +200,13 @@ def _make_ready(kind: str, with_demos: bool) -> None:
         return
     _READY.add((kind, with_demos))
     grid = Grid.empty(1, 3, start=(0, 0), goal=(0, 2))
-    learner = "q" if kind == "q" else "dyna"
-    options = {"init": "random"} if kind == "q" else {}  # random: its init kernel too
+    learner: LearnerName = "q" if kind == "q" else "dyna"
+    init: InitName | None = "random" if kind == "q" else None  # random: its init kernel too
+    demos = None
     if with_demos:  # a detour, so that the learner still has to run after seeding
         grid = Grid.empty(2, 3, start=(0, 0), goal=(0, 2))
-        options["demos"] = [[(0, 0), (1, 0), (1, 1), (1, 2), (0, 2)]]
-    train(grid, learner=learner, max_episodes=3, **options)
+        demos = [[(0, 0), (1, 0), (1, 1), (1, 2), (0, 2)]]
+    train(grid, learner=learner, init=init, demos=demos, max_episodes=3)
 
 
 # --- settings ------------------------------------------------------------------------------------
@@ -368,7 +366,8 @@ def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) ->
     if init == "random":
         qlearning.random_init(q, rng, RANDOM_INIT_SCALE)
     elif init == "heuristic":
-        h = distance_field(world.shape, world.cell(world.goal), world.metric).ravel()  # type: ignore[arg-type]
+        metric: Metric = "steps" if world.metric == "steps" else "octile"
+        h = distance_field(world.shape, world.cell(world.goal), metric).ravel()
         rows, cols = np.divmod(np.arange(cells), width)
         for a in range(8):
             r2 = rows + int(DELTA_ROW[a])

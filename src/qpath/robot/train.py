@@ -42,7 +42,7 @@ from ..errors import InputError
 from ..grid import MOVED, Grid
 from . import kernels
 from .evaluate import evaluate, map_seed, summarise
-from .policy import RuntimePolicy
+from .policy import RuntimeMode, RuntimePolicy
 from .table import RobotTable, quantise
 from .variants import Variant, get_variant
 
@@ -287,8 +287,8 @@ def _train_stage(
     return successes, total_steps
 
 
-def _candidates() -> list[tuple[str, float]]:
-    out: list[tuple[str, float]] = [("greedy", 0.0)]
+def _candidates() -> list[tuple[RuntimeMode, float]]:
+    out: list[tuple[RuntimeMode, float]] = [("greedy", 0.0)]
     out += [("epsilon", e) for e in (0.1, 0.2, 0.3)]
     out += [("boltzmann", t) for t in (4.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0)]
     return out

@@ -25,7 +25,15 @@ from pydantic import (
 
 from ..errors import InputError
 from ..grid import Grid, parse_cell
-from ..learn import DEFAULT_LEARNER, EXPLORATIONS, INITS, LEARNERS, Demonstration, demo_from_cells
+from ..learn import (
+    DEFAULT_LEARNER,
+    EXPLORATIONS,
+    INITS,
+    LEARNERS,
+    Demonstration,
+    LearnerName,
+    demo_from_cells,
+)
 from ..learn.settings import SETTING_NAMES, SettingError, resolve_settings
 
 __all__ = [
@@ -77,7 +85,7 @@ Demo = Annotated[
         examples=[[[3, 0], [2, 1], [1, 2]]],
     ),
 ]
-Learner = Literal[tuple(LEARNERS)]  # type: ignore[valid-type]
+Learner = LearnerName  # the names of LEARNERS
 Number = Annotated[StrictFloat | StrictInt, Field(ge=0, le=1e9)]
 Schedule = Annotated[
     Number | Annotated[list[Number], Field(min_length=3, max_length=3)],
