@@ -12,8 +12,12 @@ A learner may also be shown demonstrations (:class:`Demonstration`, :func:`parse
 :func:`read_demo`; see :mod:`qpath.learn.demo`): paths checked on the map before training, whose
 transitions seed it and whose potential shapes its reward.
 
+Every setting is checked by :func:`resolve_settings` (:mod:`qpath.learn.settings`), the one
+validator that :func:`train` and the web API share; a bad one raises :class:`SettingError` (an
+:class:`~qpath.errors.InputError`) naming the field.
+
 Each learner sees the map only through a :class:`World` (size, start, goal, move costs, and the
-dynamics behind :func:`env_step`). Training stops when the greedy path is *proven* optimal from
+dynamics behind one step function). Training stops when the greedy path is *proven* optimal from
 what the learner has seen (no referee involved), or at a limit.
 
 >>> from qpath.grid import Grid
@@ -24,9 +28,11 @@ what the learner has seen (no referee involved), or at a limit.
 
 from .demo import DemoError, Demonstration, demo_from_cells, parse_demo, read_demo
 from .explore import EXPLORATIONS, Schedule
+from .registry import DEFAULT_LEARNER, INITS, LEARNERS, InitName, LearnerName, LearnerSpec
 from .result import STOP_REASONS, GreedyPath, TrainingResult, TrainingSnapshot, greedy_path
-from .train import DEFAULT_LEARNER, INITS, LEARNERS, LearnerSpec, initial_q, train, train_world
-from .world import World, env_step, free_space_distance
+from .settings import SettingError, Settings, resolve_settings
+from .train import train, train_world
+from .world import World
 
 __all__ = [
     "DEFAULT_LEARNER",
@@ -37,18 +43,20 @@ __all__ = [
     "DemoError",
     "Demonstration",
     "GreedyPath",
+    "InitName",
+    "LearnerName",
     "LearnerSpec",
     "Schedule",
+    "SettingError",
+    "Settings",
     "TrainingResult",
     "TrainingSnapshot",
     "World",
     "demo_from_cells",
-    "env_step",
-    "free_space_distance",
     "greedy_path",
-    "initial_q",
     "parse_demo",
     "read_demo",
+    "resolve_settings",
     "train",
     "train_world",
 ]

@@ -17,67 +17,9 @@ Two layers, kept apart on purpose (DESIGN.md, honesty rules):
   still never reads the blocked cells; a demonstrated transition is not an env query (it is not
   marked in ``queried``).
 
-How the learners use a demonstration
-------------------------------------
-*Seeding*. The Q learners' model (the task model the paper's robot learns from its repeated
-attempts) starts with the demonstrated transitions as seen (the demonstrated cells known free).
-They replay the demonstrations backwards with their own update (eq. 2, their ``alpha``) until
-the values along them settle, before the first episode and again after every episode (the
-demonstrations stay in memory, as in DQfD's replay buffer, Hester et al., AAAI 2018): the
-Q-table holds what the demonstration shows, as if the robot had walked it. If the learner's own
-stop certificate already holds after seeding (an optimal demonstration whose cost equals the
-learner's lower bound, e.g. on an obstacle-free stretch), training ends after 0 episodes and 0
-env steps.
-
-*Shaping* (the reward learned from the demonstration, the paper's "the robot learns a reward
-function from the demonstration"). Potential-based shaping, ``F(s, a, s') = gamma**c Phi(s') -
-Phi(s)`` added to the reward, leaves the optimal policies unchanged (Ng, Harada & Russell,
-"Policy invariance under reward transformations: theory and application to reward shaping",
-ICML 1999), and for Q-learning it is the same as starting from ``Q0(s, a) + Phi(s)`` and learning
-from the unshaped reward, given the same experience (Wiewiora, "Potential-based shaping and
-Q-value initialization are equivalent", JAIR 19, 2003). qpath applies it in that second form, so
-the table it keeps *is* the unshaped Q-table: the greedy policy, the reported returns and the
-stop certificate are in unshaped terms, and Q-learning converges to ``Q*`` from any initial
-table (in this deterministic world, every move tried often enough). Two potentials, scaled by
-``demo_shaping`` (default 0.5):
-
-* the state potential :func:`demo_potential`, ``Phi(s) = shaping * gamma ** (D(s) - 1)`` with
-  ``D(s) = min_k (d_free(s, s_k) + L_k)`` over the demonstrated cells ``s_k`` (``L_k`` the
-  demonstration's remaining cost from ``s_k``, ``d_free`` the obstacle-free distance, known
-  from the map's size alone): high near the demonstration, rising along it towards the goal
-  (at least the demonstrated value ``shaping * gamma ** (L_k - 1)`` on it), ``Phi(goal) = 0``
-  (terminal);
-* look-ahead advice, a state-action potential (Wiewiora, Cottrell & Elkan, "Principled methods
-  for advising reinforcement learning agents", ICML 2003), :func:`demo_advice`: ``-0.1 *
-  shaping`` on every move *not* demonstrated at a demonstrated state. A state potential cannot
-  rank the moves of one state (it shifts them all alike); the advice makes the demonstrated move
-  the greedy one there, above the ``random`` init's noise (0.01), until experience says
-  otherwise.
-
-Shaping applies to the ``zero`` / ``random`` inits. Their stop rule (the greedy path over seen
-transitions costs what A* finds in the learner's optimistic model, a lower bound) does not read
-the Q-values, so no potential can make it stop on a non-optimal path. The ``heuristic`` init is
-not shaped: its stop rule (realised return equals ``max Q(start)``) needs the table to stay an
-upper bound of ``Q*``, and a demonstration only proves *lower* bounds (its own return), so no
-potential from it can tighten that table and one that lowered it would void the certificate.
-It gets the seeding, and, for the certificate before the first episode, among moves its table
-ranks equal the demonstrated one wins: that first replay raises a demonstrated move's target by
-a relative ``1e-13`` (at most ``1e-10`` compounded, far below the certificate's tolerance of
-``1e-9``; a raised upper bound is still an upper bound). Later replays do not raise it, so the
-tie-break washes out once the robot acts.
-
-A poor or misleading demonstration (a detour, a dead end) cannot break optimality: the stop
-rules only accept a greedy path proven optimal from what the learner has seen, and demonstrated
-transitions are true. It can only cost episodes, as misleading advice does.
-
-``dyna`` plans with undiscounted costs on an optimistic model (untried moves assumed free), so a
-demonstration's moves tell it little it does not already assume; what it gains is a *known*
-path: its model starts with the demonstrated transitions (their cells known free, their moves
-known, so it need not try them), and no exploration round looks past the cheapest
-demonstration's cost, since the region within it already holds that path
-(:func:`~qpath.learn.dyna.seed_demonstrations`, ``bounds[CAP]``; ``stats['demo_model_seeded']``
-is ``True``). Its proof is unchanged: the path it walks must cost what its model's value of the
-start says, so a poor demonstration only caps the search higher.
+How the learners use a demonstration (seeding, potential-based shaping, look-ahead advice, the
+``heuristic`` init's tie-break, ``dyna``'s known path and capped rounds) and why no demonstration
+can make a learner stop on a non-optimal path is explained in ``docs/demonstrations.md``.
 
 >>> from qpath.grid import Grid
 >>> grid = Grid.empty(8, 8, start=(6, 2), goal=(0, 6))
@@ -105,8 +47,8 @@ import numba as nb
 import numpy as np
 
 from ..errors import CellError, InputError
-from ..grid import MOVE_DELTAS, MOVED, Cell, Grid, move_costs, parse_cell
-from . import kernels
+from ..grid import MOVE_DELTAS, MOVED, Cell, CellLike, Grid, Metric, move_costs, parse_cell
+from . import model, qlearning
 from .world import World
 
 __all__ = [
@@ -132,10 +74,11 @@ ADVICE_SHARE = 0.1
 #: init (a tie-break); it compounds along a demonstration, so it is capped by TIE_BREAK_TOTAL /
 #: steps.
 TIE_BREAK = 1e-13
-#: Cap of the compounded tie-break at the start, far below ``kernels.CERT_TOL`` (1e-9).
+#: Cap of the compounded tie-break at the start, far below the certificates' tolerance
+#: (:data:`~qpath.learn.model.CERT_TOL`, 1e-9).
 TIE_BREAK_TOTAL = 1e-10
 #: At most this many backward passes over the demonstrations per replay (each stops early once
-#: no value moves by more than :data:`kernels.REPLAY_TOL`).
+#: no value moves by more than :data:`~qpath.learn.qlearning.REPLAY_TOL`).
 MAX_REPLAY_PASSES = 200
 
 _NUMBER_CELL = re.compile(r"^-?\d+(\s*,\s*-?\d+)?$")
@@ -342,16 +285,22 @@ def demo_from_cells(
     return _validate(parsed, [None] * len(parsed), grid, start, goal, corner_cutting, source)
 
 
+def _skip(pattern: re.Pattern[str], text: str, index: int) -> int:
+    """Where ``pattern`` (which matches the empty string too) stops matching from ``index``."""
+    match = pattern.match(text, index)
+    return index if match is None else match.end()
+
+
 def _json_lines(text: str, count: int) -> list[int]:
     """The 1-based line of each element of the top-level JSON list in ``text`` (valid JSON)."""
     decoder = json.JSONDecoder()
     skip = re.compile(r"[\s,]*")
-    index = skip.match(text, text.index("[") + 1).end()
+    index = _skip(skip, text, text.index("[") + 1)
     lines = []
     for _ in range(count):
         lines.append(text.count("\n", 0, index) + 1)
         _, index = decoder.raw_decode(text, index)
-        index = skip.match(text, index).end()
+        index = _skip(skip, text, index)
     return lines
 
 
@@ -418,11 +367,11 @@ def read_demo(
 
 def demo_via(
     grid: Grid,
-    waypoints: Sequence = (),
+    waypoints: Sequence[CellLike] = (),
     *,
-    start=None,
-    goal=None,
-    metric: str = "octile",
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
+    metric: Metric = "octile",
     corner_cutting: bool = False,
     source: str | None = None,
 ) -> Demonstration:
@@ -433,15 +382,14 @@ def demo_via(
     from ..plan import shortest_path
 
     _check_grid(grid)
-    start = grid.parse_cell(grid.start if start is None else start, what="start")
-    goal = grid.parse_cell(grid.goal if goal is None else goal, what="goal")
-    stops = [start, *(grid.parse_cell(w, what="waypoint") for w in waypoints), goal]
-    cells: list[Cell] = [start]
+    start_cell, goal_cell = grid.endpoints(start, goal)
+    stops = [start_cell, *(grid.parse_cell(w, what="waypoint") for w in waypoints), goal_cell]
+    cells: list[Cell] = [start_cell]
     for here, there in itertools.pairwise(stops):
         leg = shortest_path(grid, here, there, metric=metric, corner_cutting=corner_cutting)
         cells.extend(leg.path[1:])
     return demo_from_cells(
-        cells, grid, start=start, goal=goal, corner_cutting=corner_cutting, source=source
+        cells, grid, start=start_cell, goal=goal_cell, corner_cutting=corner_cutting, source=source
     )
 
 
@@ -463,9 +411,9 @@ def shortcut_cost(demo: Demonstration, metric: str = "octile") -> float:
 def example_demos(
     grid: Grid,
     *,
-    start=None,
-    goal=None,
-    metric: str = "octile",
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
+    metric: Metric = "octile",
     corner_cutting: bool = False,
     candidates: int = 16,
 ) -> dict[str, Demonstration]:
@@ -485,18 +433,18 @@ def example_demos(
     from ..plan import cost_to_goal
 
     _check_grid(grid)
-    start = grid.parse_cell(grid.start if start is None else start, what="start")
-    goal = grid.parse_cell(grid.goal if goal is None else goal, what="goal")
-    options = {"metric": metric, "corner_cutting": corner_cutting}
-    to_start = cost_to_goal(grid, start, **options).ravel()
-    to_goal = cost_to_goal(grid, goal, **options).ravel()
-    detour = to_start + to_goal
-    optimal = detour[grid.node(start)]
+    start_cell, goal_cell = grid.endpoints(start, goal)
+    to_start = cost_to_goal(grid, start_cell, metric=metric, corner_cutting=corner_cutting)
+    to_goal = cost_to_goal(grid, goal_cell, metric=metric, corner_cutting=corner_cutting)
+    detour = to_start.ravel() + to_goal.ravel()
+    optimal = detour[grid.node(start_cell)]
     reachable = np.isfinite(detour)
-    if not reachable[grid.node(goal)]:
+    if not reachable[grid.node(goal_cell)]:
         from ..errors import NoPathError
 
-        raise NoPathError(f"no path from {start} to {goal}: no demonstration can be shown")
+        raise NoPathError(
+            f"no path from {start_cell} to {goal_cell}: no demonstration can be shown"
+        )
     legal = grid.transitions(corner_cutting=corner_cutting).outcome == MOVED
     dead_ends = reachable & (legal.sum(axis=1) <= 3)
     open_cells = reachable & ~dead_ends if (reachable & ~dead_ends).any() else reachable
@@ -505,13 +453,19 @@ def example_demos(
     def best(mask, order_key, score):
         nodes = np.flatnonzero(mask)
         nodes = nodes[np.argsort(order_key(detour[nodes]), kind="stable")][:candidates]
-        shown = [demo_via(grid, [grid.cell(n)], start=start, goal=goal, **options) for n in nodes]
+        shown = [
+            demo_via(grid, [grid.cell(n)], start=start_cell, goal=goal_cell, metric=metric,
+                     corner_cutting=corner_cutting)
+            for n in nodes
+        ]  # fmt: skip
         return min(shown, key=lambda d: score(shortcut_cost(d, metric)))
 
     aim = 1.5 * optimal
     poor = best(open_cells, lambda x: np.abs(x - aim), lambda c: abs(c - aim))
     misleading = best(pool, lambda x: -x, lambda c: -c)
-    optimal_demo = demo_via(grid, (), start=start, goal=goal, **options)
+    optimal_demo = demo_via(
+        grid, (), start=start_cell, goal=goal_cell, metric=metric, corner_cutting=corner_cutting
+    )
     shown = {"optimal": optimal_demo, "poor": poor, "misleading": misleading}
     return {name: replace(demo, source=name) for name, demo in shown.items()}
 
@@ -601,12 +555,13 @@ def stacked_transitions(demos: Sequence[Demonstration]) -> tuple[np.ndarray, np.
 
 
 @nb.njit(cache=True)
-def seed_model(transitions, width, height, model_next, model_out, cell_known, corner_cutting):
-    """Record the demonstrated transitions in a learner's model, as if it had made them."""
+def seed_model(transitions, width, height, learned, corner_cutting):
+    """Record the demonstrated transitions in a Q learner's model (a
+    :class:`~qpath.learn.model.QModel`), as if it had made them."""
     for i in range(transitions.shape[0]):
-        kernels.observe(
+        model.observe(
             transitions[i, 0], transitions[i, 1], transitions[i, 2], MOVED, width, height,
-            model_next, model_out, cell_known, corner_cutting,
+            learned, corner_cutting,
         )  # fmt: skip
 
 
@@ -625,18 +580,18 @@ def _demo_distance(width, height, sources, offsets, move_cost):
         s = sources[k]
         if offsets[k] < dist[s]:
             dist[s] = offsets[k]
-            kernels.heap_set(heap, pos, key1, key2, meta, s, offsets[k], 0.0)
+            model.heap_set(heap, pos, key1, key2, meta, s, offsets[k], 0.0)
     while meta[0] > 0:
         u = heap[0]
-        kernels.heap_remove(heap, pos, key1, key2, meta, u)
+        model.heap_remove(heap, pos, key1, key2, meta, u)
         for a in range(8):
-            t = kernels.free_target(u, a, width, height)
+            t = model.free_target(u, a, width, height)
             if t < 0:
                 continue
             cand = dist[u] + move_cost[a]
             if cand < dist[t]:
                 dist[t] = cand
-                kernels.heap_set(heap, pos, key1, key2, meta, t, cand, 0.0)
+                model.heap_set(heap, pos, key1, key2, meta, t, cand, 0.0)
     return dist
 
 
@@ -647,7 +602,7 @@ def demo_advice(cells: int, transitions: np.ndarray, weight: float) -> np.ndarra
     shown = np.zeros((cells, 8), dtype=bool)
     shown[transitions[:, 0], transitions[:, 1]] = True
     advice = np.zeros((cells, 8))
-    advice[shown.any(axis=1)[:, None] & ~shown] = -float(weight)
+    advice[np.any(shown, axis=1)[:, None] & ~shown] = -float(weight)
     return advice
 
 
@@ -689,52 +644,30 @@ def replay_boost(init: str, transitions: np.ndarray) -> float:
     return 1.0 + min(TIE_BREAK, TIE_BREAK_TOTAL / len(transitions))
 
 
-def prepare_q_learner(world, demos, q, wstamp, model_next, model_out, cell_known, settings, disc,
-                      goal_reward, cert):  # fmt: skip
+def prepare_q_learner(world: World, demos: Sequence[Demonstration], q: np.ndarray,
+                      wstamp: np.ndarray, learned: model.QModel, settings: dict,
+                      task: qlearning.QTask, cert: int,
+                      scratch: qlearning.QScratch) -> tuple[dict, bool]:  # fmt: skip
     """Seed (and, for ``zero`` / ``random``, shape) a Q learner with ``demos``, in place.
 
-    Returns ``(stats, certified)``: ``certified`` is the learner's own stop certificate,
-    checked on the seeded table and model before the first episode.
+    Returns ``(stats, certified)``: ``certified`` is the learner's own stop certificate
+    (:func:`qpath.learn.qlearning.certified`), checked on the seeded table and model before the
+    first episode.
     """
     height, width = world.shape
     transitions, bounds = stacked_transitions(demos)
-    seed_model(transitions, width, height, model_next, model_out, cell_known,
-               bool(world.corner_cutting))  # fmt: skip
+    seed_model(transitions, width, height, learned, bool(world.corner_cutting))
     shaping = settings["demo_shaping"]
     if shaping:  # shaping in its initialisation form (Wiewiora 2003): the table stays unshaped
         q += demo_potential(world, demos, settings["gamma"], shaping)[:, None]
         q += demo_advice(world.cells, transitions, ADVICE_SHARE * shaping)
-    passes = kernels.replay_transitions(
-        q, wstamp, transitions, bounds, world.goal, disc, goal_reward, settings["alpha"],
-        MAX_REPLAY_PASSES, replay_boost(settings["init"], transitions),
+    passes = qlearning.replay_transitions(
+        q, wstamp, qlearning.Replays(transitions, bounds, MAX_REPLAY_PASSES), task.goal,
+        task.disc, task.goal_reward, settings["alpha"], replay_boost(settings["init"], transitions),
     )  # fmt: skip
-    certified = _certified(world, q, model_next, model_out, cell_known, disc, goal_reward, cert)
+    certified = bool(qlearning.certified(q, task, learned, cert, scratch.seen, scratch.stamp))
     stats = {"demo_transitions": len(transitions), "demo_replay_passes": int(passes)}
     return stats, certified
-
-
-def _certified(world, q, model_next, model_out, cell_known, disc, goal_reward, cert) -> bool:
-    """The Q learners' stop certificate (as in :func:`kernels.q_chunk`), before any episode."""
-    height, width = world.shape
-    seen = np.zeros(world.cells, dtype=np.int64)
-    stamp = np.zeros(1, dtype=np.int64)
-    move_cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
-    cost, disc_last, last = kernels.observed_greedy_cost(
-        q, world.start, world.goal, model_next, model_out, move_cost, disc, seen, stamp
-    )
-    if not cost < np.inf:
-        return False
-    if cert == kernels.CERT_Q_BOUND:
-        value = disc_last * goal_reward[last]
-        bound = float(q[world.start].max())
-        return bound - value <= kernels.CERT_TOL * abs(bound)
-    if cert == kernels.CERT_MODEL:
-        lower = kernels.model_lower_bound(
-            world.start, world.goal, width, height, move_cost, model_next, model_out, cell_known,
-            bool(world.corner_cutting), world.metric == "octile",
-        )  # fmt: skip
-        return cost <= lower + kernels.CERT_TOL * max(1.0, lower)
-    return False
 
 
 def resolve_demo_settings(kind: str, settings: dict, demos: tuple, shaping) -> None:

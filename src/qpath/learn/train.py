@@ -1,4 +1,4 @@
-"""Training: the learner registry, settings, and the chunked loop around the numba kernels.
+"""Training: :func:`train` and the chunked loop around the numba kernels.
 
 Whole episodes run inside numba kernels; Python only loops over chunks of episodes (for the time
 limit, the progress callback and per-episode timing: each chunk is timed and its time spread
@@ -9,15 +9,10 @@ and the progress callback hold inside an episode too, and a run stopped there co
 cut short. :func:`train` builds the :class:`World` from the map and hands only the world to the
 learner.
 
-Rewards (``q``, ``q-replay``)
-    ``-hit_penalty`` (default 1, the paper's "negative reward" for a wall or obstacle hit) for a
-    bump, ``gamma ** (c - 1)`` for the move of cost ``c`` that reaches the goal, 0 otherwise; a
-    move is discounted by ``gamma ** c`` (semi-Markov: a diagonal takes sqrt 2 time units).
-    Then ``Q*(s, a) = gamma ** (c_a + d(s') - 1)``, so the greedy policy of ``Q*`` follows a
-    shortest path in either metric; under ``steps`` (every ``c = 1``) this is exactly the
-    paper's scheme: reward 1 at the goal, discount ``gamma``. Defaults: the paper's
-    ``alpha = 0.99``, ``gamma = 0.9``, Boltzmann exploration; the init defaults to ``heuristic``
-    (optimistic), ``init='random'`` / ``'zero'`` give the paper's own setting.
+Rewards (``q``, ``q-replay``): the scheme is described once, in :mod:`qpath.learn.qlearning`.
+Defaults: the paper's ``alpha = 0.99``, ``gamma = 0.9``, Boltzmann exploration; the init
+defaults to ``heuristic`` (optimistic), ``init='random'`` / ``'zero'`` give the paper's own
+setting. Every setting is checked by :func:`qpath.learn.settings.resolve_settings`.
 
 Stop rule: training stops only on a *proof* that the greedy path is optimal, built from what the
 learner has seen (the referee is never consulted). The greedy path (first best move) is followed
@@ -43,20 +38,27 @@ first episode, under the same stop rules, which may then hold after 0 episodes.
 from __future__ import annotations
 
 import inspect
-import math
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Literal
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from ..errors import InputError
-from ..grid import CellLike, Grid, Metric
-from . import demo, dyna, kernels
+from ..grid import CellLike, Grid, Metric, distance_field
+from . import demo, dyna, model, qlearning
 from .explore import EXPLORATION_CODE, ExplorationName, Schedule, new_rng
+from .registry import (
+    DEFAULT_LEARNER,
+    INITS,
+    LEARNERS,
+    InitName,
+    LearnerName,
+    LearnerSpec,
+)
 from .result import TrainingResult, TrainingSnapshot, greedy_path
-from .world import World, free_space_distance
+from .settings import learner_spec, resolve_settings
+from .world import DELTA_COL, DELTA_ROW, Dynamics, World
 
 __all__ = [
     "DEFAULT_LEARNER",
@@ -69,75 +71,10 @@ __all__ = [
     "train_world",
 ]
 
-LearnerName = Literal["q", "q-replay", "dyna"]
-InitName = Literal["heuristic", "zero", "random"]
-INITS: tuple[InitName, ...] = ("heuristic", "zero", "random")
 #: ``q-replay`` replays at most the last this many steps of an episode (bounded memory).
 REPLAY_CAPACITY = 1 << 20
 #: Scale of the ``random`` init: uniform in [0, RANDOM_INIT_SCALE) ("small random values").
 RANDOM_INIT_SCALE = 0.01
-
-#: Exploration schedules by init. An optimistic (heuristic) table explores by itself, so it
-#: needs little noise; zero / random tables rely on the noise to find the goal at all.
-_TEMPERATURE = {
-    "heuristic": Schedule(0.01, 0.9, 0.0),
-    "zero": Schedule(1.0, 0.95, 0.5),
-    "random": Schedule(1.0, 0.95, 0.5),
-}
-_EPSILON = {
-    "heuristic": Schedule(0.05, 0.9, 0.0),
-    "zero": Schedule(1.0, 0.95, 0.2),
-    "random": Schedule(1.0, 0.95, 0.2),
-}
-_Q_SETTINGS = ("exploration", "alpha", "gamma", "temperature", "epsilon", "init", "hit_penalty")
-
-
-@dataclass(frozen=True)
-class LearnerSpec:
-    """A registered learner: its name (used by the CLI), a one-line summary and its defaults."""
-
-    name: str
-    summary: str
-    kind: str  # "q" or "dyna"
-    replay: bool = False
-    explorations: tuple[str, ...] = ("boltzmann", "epsilon", "greedy")
-    defaults: dict = field(default_factory=dict)
-
-
-_Q_DEFAULTS = {
-    "exploration": "boltzmann",
-    "alpha": 0.99,
-    "gamma": 0.9,
-    "init": "heuristic",
-    "hit_penalty": 1.0,
-    "max_episodes": 100_000,
-    "max_env_steps": 100_000_000,
-}
-
-LEARNERS: dict[str, LearnerSpec] = {
-    "q": LearnerSpec(
-        "q",
-        "the paper's one-step Q-learning (eq. 2) with Boltzmann exploration (eq. 4)",
-        "q",
-        defaults=dict(_Q_DEFAULTS),
-    ),
-    "q-replay": LearnerSpec(
-        "q-replay",
-        "Q-learning plus backward replay of each finished episode (Lin 1992)",
-        "q",
-        replay=True,
-        defaults=dict(_Q_DEFAULTS),
-    ),
-    "dyna": LearnerSpec(
-        "dyna",
-        "Dyna on its learned (optimistic) model: explores in growing cost bounds, "
-        "prioritized sweeps prove the optimal path",
-        "dyna",
-        explorations=("greedy",),
-        defaults={"exploration": "greedy", "max_episodes": 10_000, "max_env_steps": 100_000_000},
-    ),
-}
-DEFAULT_LEARNER: LearnerName = "dyna"
 
 #: ``progress(episodes, env_steps, seconds)``, or with a fourth parameter, the
 #: :class:`~qpath.learn.TrainingSnapshot` of the training so far.
@@ -155,8 +92,8 @@ def train(
     exploration: ExplorationName | None = None,
     alpha: float | None = None,
     gamma: float | None = None,
-    temperature=None,
-    epsilon=None,
+    temperature: float | Sequence[float] | Schedule | None = None,
+    epsilon: float | Sequence[float] | Schedule | None = None,
     init: InitName | None = None,
     hit_penalty: float | None = None,
     seed: int = 0,
@@ -164,7 +101,7 @@ def train(
     max_env_steps: int | None = None,
     time_limit: float | None = None,
     max_episode_steps: int | None = None,
-    demos=None,
+    demos: Sequence[demo.Demonstration | Sequence[CellLike]] | None = None,
     demo_shaping: float | None = None,
     progress: ProgressFn | None = None,
 ) -> TrainingResult:
@@ -218,14 +155,14 @@ def train(
     )
 
 
-def train_world(world: World, *, learner: str = DEFAULT_LEARNER, **options) -> TrainingResult:
+def train_world(
+    world: World, *, learner: LearnerName = DEFAULT_LEARNER, **options: Any
+) -> TrainingResult:
     """:func:`train` on a prepared :class:`World` (same options except the map-related ones)."""
     if not isinstance(world, World):
         raise InputError(f"world must be a World, got {type(world).__name__}")
     world.check()
-    if not isinstance(learner, str) or learner not in LEARNERS:
-        raise InputError(f"unknown learner {learner!r}; choose one of {', '.join(LEARNERS)}")
-    spec = LEARNERS[learner]
+    spec = learner_spec(learner)
     progress = _progress_with_snapshot(options.pop("progress", None))
     demos = demo.check_for_world(options.pop("demos", None), world)
     shaping = options.pop("demo_shaping", None)
@@ -263,136 +200,24 @@ def _make_ready(kind: str, with_demos: bool) -> None:
         return
     _READY.add((kind, with_demos))
     grid = Grid.empty(1, 3, start=(0, 0), goal=(0, 2))
-    learner = "q" if kind == "q" else "dyna"
-    options = {"init": "random"} if kind == "q" else {}  # random: its init kernel too
+    learner: LearnerName = "q" if kind == "q" else "dyna"
+    init: InitName | None = "random" if kind == "q" else None  # random: its init kernel too
+    demos = None
     if with_demos:  # a detour, so that the learner still has to run after seeding
         grid = Grid.empty(2, 3, start=(0, 0), goal=(0, 2))
-        options["demos"] = [[(0, 0), (1, 0), (1, 1), (1, 2), (0, 2)]]
-    train(grid, learner=learner, max_episodes=3, **options)
+        demos = [[(0, 0), (1, 0), (1, 1), (1, 2), (0, 2)]]
+    train(grid, learner=learner, init=init, demos=demos, max_episodes=3)
 
 
 # --- settings ------------------------------------------------------------------------------------
-def _number(value, name: str, *, low: float, high: float, low_open: bool, high_open: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(f"{name} must be a number, got {value!r}")
-    value = float(value)
-    ok = math.isfinite(value) and (value > low if low_open else value >= low)
-    ok = ok and (value < high if high_open else value <= high)
-    if not ok:
-        left = "(" if low_open else "["
-        right = ")" if high_open else "]"
-        raise InputError(f"{name} must be in {left}{low:g}, {high:g}{right}, got {value!r}")
-    return value
-
-
-def _count(value, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise InputError(f"{name} must be a positive whole number, got {value!r}")
-    return int(value)
-
-
-def _resolve(spec: LearnerSpec, world: World, options: dict) -> dict:
-    unknown = (
-        set(options)
-        - {*_Q_SETTINGS, "seed", "max_episodes", "max_env_steps"}
-        - {
-            "time_limit",
-            "max_episode_steps",
-        }
-    )
-    if unknown:
-        raise InputError(f"unknown training option(s): {', '.join(sorted(unknown))}")
-    d = spec.defaults
-    out: dict = {"learner": spec.name, "metric": world.metric}
+def _resolve(spec: LearnerSpec, world: World, options: dict[str, Any]) -> dict[str, Any]:
+    """The run's settings: the map set-up, then every learner setting (:mod:`.settings`)."""
+    resolved = resolve_settings(spec.name, cells=world.cells, **options)
+    out: dict[str, Any] = {"learner": spec.name, "metric": world.metric}
     out["corner_cutting"] = bool(world.corner_cutting)
     out["start"] = list(world.cell(world.start))
     out["goal"] = list(world.cell(world.goal))
-    exploration = options.get("exploration")
-    exploration = d["exploration"] if exploration is None else exploration
-    if exploration not in spec.explorations:
-        if spec.kind == "dyna":
-            raise InputError(
-                f"exploration {exploration!r} does not apply to learner 'dyna': it explores by "
-                "optimism (untried moves assumed free) and acts greedily; leave exploration unset"
-            )
-        raise InputError(
-            f"unknown exploration {exploration!r}; choose one of {', '.join(spec.explorations)}"
-        )
-    out["exploration"] = exploration
-    if spec.kind == "dyna":
-        given = [k for k in _Q_SETTINGS if k != "exploration" and options.get(k) is not None]
-        if given:
-            raise InputError(
-                f"{', '.join(given)} do(es) not apply to learner 'dyna' (it plans with "
-                "undiscounted costs on its learned model)"
-            )
-    else:
-        alpha = options.get("alpha")
-        gamma = options.get("gamma")
-        penalty = options.get("hit_penalty")
-        init = options.get("init")
-        out["alpha"] = _number(
-            d["alpha"] if alpha is None else alpha,
-            "alpha",
-            low=0,
-            high=1,
-            low_open=True,
-            high_open=False,
-        )
-        out["gamma"] = _number(
-            d["gamma"] if gamma is None else gamma,
-            "gamma",
-            low=0,
-            high=1,
-            low_open=True,
-            high_open=True,
-        )
-        out["hit_penalty"] = _number(
-            d["hit_penalty"] if penalty is None else penalty,
-            "hit_penalty",
-            low=0,
-            high=1e6,
-            low_open=False,
-            high_open=False,
-        )
-        init = d["init"] if init is None else init
-        if init not in INITS:
-            raise InputError(f"unknown init {init!r}; choose one of {', '.join(INITS)}")
-        out["init"] = init
-        temperature = options.get("temperature")
-        epsilon = options.get("epsilon")
-        if temperature is not None and exploration != "boltzmann":
-            raise InputError("temperature applies only to exploration='boltzmann'")
-        if epsilon is not None and exploration != "epsilon":
-            raise InputError("epsilon applies only to exploration='epsilon'")
-        out["temperature"] = None
-        out["epsilon"] = None
-        if exploration == "boltzmann":
-            out["temperature"] = Schedule.parse(
-                temperature, "temperature", _TEMPERATURE[init]
-            ).to_json()
-        elif exploration == "epsilon":
-            out["epsilon"] = Schedule.parse(epsilon, "epsilon", _EPSILON[init], upper=1.0).to_json()
-    seed = options.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
-        raise InputError(f"seed must be a whole number in 0 .. 2**64-1, got {seed!r}")
-    out["seed"] = int(seed)
-    for name in ("max_episodes", "max_env_steps"):
-        value = options.get(name)
-        out[name] = _count(d[name] if value is None else value, name)
-    steps = options.get("max_episode_steps")
-    if steps is None:
-        # a Q learner's episode may wander (100 steps a cell, capped); dyna's robot walks
-        # at most a few times the map before its model proves the goal or its absence
-        if spec.kind == "q":
-            steps = min(100 * world.cells + 1000, 10_000_000)
-        else:
-            steps = 20 * world.cells + 1000
-    out["max_episode_steps"] = _count(steps, "max_episode_steps")
-    limit = options.get("time_limit")
-    if limit is not None:
-        limit = _number(limit, "time_limit", low=0, high=1e9, low_open=True, high_open=False)
-    out["time_limit"] = limit
+    out.update((key, value) for key, value in resolved.items() if key != "learner")
     return out
 
 
@@ -474,11 +299,11 @@ def _loop(
         if progress is not None:
             snapshot = TrainingSnapshot(history.returns, history.seconds, q_table)
             progress(episodes, steps, elapsed, snapshot)
-        if status == kernels.CONVERGED:
+        if status == model.CONVERGED:
             reason = "converged"
-        elif status == kernels.UNREACHABLE:
+        elif status == model.UNREACHABLE:
             reason = "unreachable"
-        elif steps >= settings["max_env_steps"] or status == kernels.OUT_OF_STEPS:
+        elif steps >= settings["max_env_steps"] or status == model.OUT_OF_STEPS:
             reason = "max_env_steps"
         elif episodes >= settings["max_episodes"]:
             reason = "max_episodes"
@@ -521,13 +346,9 @@ def _trivial_result(spec, world, settings) -> TrainingResult:
     return _finish(spec, world, settings, q, _History(), 0, 0, 0.0, "converged", queried, {})
 
 
-def _model_arrays(cells: int):
-    return (
-        np.full((cells, 8), -1, dtype=np.int64),
-        np.full((cells, 8), -1, dtype=np.int8),
-        np.zeros(cells, dtype=np.int8),
-        np.zeros((cells, 8), dtype=np.bool_),
-    )
+def _dynamics(world: World) -> Dynamics:
+    """The world's dynamics for a kernel, with a fresh ``queried`` table."""
+    return Dynamics(world.next_node, world.outcome, np.zeros((world.cells, 8), dtype=np.bool_))
 
 
 def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) -> np.ndarray:
@@ -543,13 +364,14 @@ def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) ->
     cells = world.cells
     q = np.zeros((cells, 8))
     if init == "random":
-        kernels.random_init(q, rng, RANDOM_INIT_SCALE)
+        qlearning.random_init(q, rng, RANDOM_INIT_SCALE)
     elif init == "heuristic":
-        h = free_space_distance(world.shape, world.goal, world.metric)
+        metric: Metric = "steps" if world.metric == "steps" else "octile"
+        h = distance_field(world.shape, world.cell(world.goal), metric).ravel()
         rows, cols = np.divmod(np.arange(cells), width)
         for a in range(8):
-            r2 = rows + int(kernels.DELTA_ROW[a])
-            c2 = cols + int(kernels.DELTA_COL[a])
+            r2 = rows + int(DELTA_ROW[a])
+            c2 = cols + int(DELTA_COL[a])
             inside = (r2 >= 0) & (r2 < height) & (c2 >= 0) & (c2 < width)
             target = np.where(inside, r2 * width + c2, 0)
             c = float(world.move_cost[a])
@@ -567,7 +389,8 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     gamma = settings["gamma"]
     rng = new_rng(settings["seed"])
     q = initial_q(world, settings["init"], gamma, settings["hit_penalty"], rng)
-    model_next, model_out, cell_known, queried = _model_arrays(cells)
+    learned = model.QModel.empty(cells)
+    dynamics = _dynamics(world)
     cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
     disc = gamma**cost
     goal_reward = gamma ** (cost - 1.0)
@@ -578,42 +401,45 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     sched = np.append(
         Schedule(**schedule).as_array() if isinstance(schedule, dict) else np.zeros(3), -1.0
     )
-    cert = kernels.CERT_Q_BOUND if settings["init"] == "heuristic" else kernels.CERT_MODEL
-    replay = spec.replay
-    traj_len = min(settings["max_episode_steps"], REPLAY_CAPACITY) if replay else 1
-    traj_state = np.zeros(traj_len, dtype=np.int64)
-    traj_action = np.zeros(traj_len, dtype=np.int64)
+    cert = qlearning.CERT_Q_BOUND if settings["init"] == "heuristic" else qlearning.CERT_MODEL
+    traj_len = min(settings["max_episode_steps"], REPLAY_CAPACITY) if spec.replay else 1
     weights = np.zeros((cells, 9))  # cached Boltzmann weights and their reference value
     wstamp = np.full(cells + 1, -1, dtype=np.int64)  # validity per state; last: the version
     wstamp[-1] = 0
-    seen = np.zeros(cells, dtype=np.int64)
-    stamp = np.zeros(1, dtype=np.int64)
-    octile = world.metric == "octile"
+    explorer = qlearning.Explorer(rng, sched, weights, wstamp)
+    scratch = qlearning.QScratch(
+        np.zeros(cells, dtype=np.int64), np.zeros(1, dtype=np.int64),
+        np.zeros(traj_len, dtype=np.int64), np.zeros(traj_len, dtype=np.int64),
+    )  # fmt: skip
+    task = qlearning.QTask(
+        width, height, int(world.start), int(world.goal), cost, disc, goal_reward,
+        bool(world.corner_cutting), world.metric == "octile",
+    )  # fmt: skip
+    rule = qlearning.QRule(
+        float(settings["alpha"]), float(settings["hit_penalty"]), kind, bool(spec.replay), cert,
+        int(settings["max_episode_steps"]),
+    )  # fmt: skip
     stats = {"final_exploration_value": float(sched[0]) if kind else 0.0}
     demo_trans, demo_bounds = demo.stacked_transitions(demos)
-    demo_passes = demo.MAX_REPLAY_PASSES if demos else 0
+    replays = qlearning.Replays(demo_trans, demo_bounds, demo.MAX_REPLAY_PASSES if demos else 0)
     t0 = time.perf_counter()
     if demos:  # seed (and shape) with the demonstrations; their own certificate may hold now
         demo_stats, certified = demo.prepare_q_learner(
-            world, demos, q, wstamp, model_next, model_out, cell_known, settings, disc,
-            goal_reward, cert,
-        )  # fmt: skip
+            world, demos, q, wstamp, learned, settings, task, cert, scratch
+        )
         stats.update(demo_stats)
         if certified:
             seconds = time.perf_counter() - t0
             return _finish(
-                spec, world, settings, q, _History(), 0, 0, seconds, "converged", queried, stats
-            )
+                spec, world, settings, q, _History(), 0, 0, seconds, "converged",
+                dynamics.queried, stats,
+            )  # fmt: skip
     demo_seconds = time.perf_counter() - t0
 
     def run_chunk(n, budget, returns, lengths, hits):
-        return kernels.q_chunk(
-            world.next_node, world.outcome, queried, width, height, world.start, world.goal,
-            cost, disc, goal_reward, q, model_next, model_out, cell_known, rng, weights, wstamp,
-            seen, stamp, traj_state, traj_action, demo_trans, demo_bounds, demo_passes,
-            settings["alpha"], settings["hit_penalty"], kind, sched, replay, cert,
-            world.corner_cutting, octile, settings["max_episode_steps"], budget, n, returns,
-            lengths, hits,
+        return qlearning.q_chunk(
+            dynamics, task, rule, q, learned, explorer, scratch, replays, budget, n,
+            qlearning.EpisodeLog(returns, lengths, hits),
         )  # fmt: skip
 
     history, episodes, steps, seconds, reason = _loop(settings, run_chunk, progress, q)
@@ -621,8 +447,9 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     seconds += demo_seconds
     stats["final_exploration_value"] = float(sched[0]) if kind else 0.0
     return _finish(
-        spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats
-    )
+        spec, world, settings, q, history, episodes, steps, seconds, reason, dynamics.queried,
+        stats,
+    )  # fmt: skip
 
 
 def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
@@ -631,44 +458,41 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     cells = world.cells
     cost = np.ascontiguousarray(world.move_cost, dtype=np.float64)
     octile = world.metric == "octile"
-    cc = world.corner_cutting
-    learned = np.full((cells, 8), dyna.UNTRIED, dtype=np.int8)  # what each move did
-    cell_known = np.zeros(cells, dtype=np.int8)  # kernels.UNKNOWN / FREE / BLOCKED
-    queried = np.zeros((cells, 8), dtype=np.bool_)
-    g = np.empty(cells)
-    tentative = np.empty(cells)
-    heap = np.empty(cells, dtype=np.int32)
-    pos = np.empty(cells, dtype=np.int32)
-    key1 = np.empty(cells)
-    seen = np.zeros(cells, dtype=np.int64)
-    stamp = np.zeros(1, dtype=np.int64)
-    path_move = np.zeros(cells, dtype=np.int8)
-    through = dyna.through_bounds(world.start, world.goal, width, height, octile)
-    visit = np.zeros(cells, dtype=np.int32)
-    stack = np.empty(cells + 1, dtype=np.int32)
-    stack_move = np.empty(cells + 1, dtype=np.int8)
-    stack_next = np.empty(cells + 1, dtype=np.int8)
-    stack_flag = np.empty(cells + 1, dtype=np.int8)
-    done = np.zeros(cells, dtype=np.int8)  # 1: explored for good (nothing deferred below it)
-    state = np.zeros(dyna.STATE_SIZE, dtype=np.int64)  # see dyna.ROUND, ..., dyna.ACTIVE
-    bounds = np.zeros(dyna.BOUNDS_SIZE)  # see dyna.EXPLORED, ..., dyna.WALKED
-    bounds[dyna.SLACK] = dyna.FIRST_SLACK
-    bounds[dyna.GROWTH] = dyna.SLACK_GROWTH
-    bounds[dyna.CAP] = np.inf
-    counters = np.zeros(4, dtype=np.int64)
+    cc = bool(world.corner_cutting)
+    task = dyna.DynaTask(width, height, int(world.start), int(world.goal), cost, octile, cc)
+    learned = dyna.DynaModel(
+        np.full((cells, 8), dyna.UNTRIED, dtype=np.int8),  # what each move did
+        np.zeros(cells, dtype=np.int8),  # model.UNKNOWN / FREE / BLOCKED
+    )
+    dynamics = _dynamics(world)
+    values = dyna.SweepArrays(
+        np.empty(cells), np.empty(cells), np.empty(cells, dtype=np.int32),
+        np.empty(cells, dtype=np.int32), np.empty(cells),
+    )  # fmt: skip
+    walk = dyna.Walk(
+        seen=np.zeros(cells, dtype=np.int64),
+        stamp=np.zeros(1, dtype=np.int64),
+        path_move=np.zeros(cells, dtype=np.int8),
+        through=dyna.through_bounds(task.start, task.goal, width, height, octile),
+        visit=np.zeros(cells, dtype=np.int32),
+        stack=np.empty(cells + 1, dtype=np.int32),
+        stack_move=np.empty(cells + 1, dtype=np.int8),
+        stack_next=np.empty(cells + 1, dtype=np.int8),
+        stack_flag=np.empty(cells + 1, dtype=np.int8),
+        done=np.zeros(cells, dtype=np.int8),
+    )
+    rounds = dyna.Rounds.new()
+    state, bounds, counters = rounds
     demo_stats = {}
     if demos:  # told facts: their moves are known, and no round needs to look past their cost
         transitions, _ = demo.stacked_transitions(demos)
-        dyna.seed_demonstrations(transitions, width, height, learned, cell_known, cc)
+        dyna.seed_demonstrations(transitions, width, height, learned, cc)
         cheapest = min(float(cost[list(d.moves)].sum()) for d in demos)
         bounds[dyna.CAP] = cheapest * (1.0 + 1e-9) + 1e-9  # (a hair over: float sums differ)
         demo_stats = {"demo_transitions": len(transitions), "demo_model_seeded": True}
 
     def run_sweep():
-        dyna.sweep_start(
-            world.start, world.goal, width, height, cost, octile, cc, g, tentative, heap, pos,
-            key1, learned, cell_known, np.inf, counters, bounds,
-        )  # fmt: skip
+        dyna.sweep_start(task, values, learned, np.inf, rounds)
         state[dyna.FRESH] = 1
 
     run_sweep()
@@ -682,14 +506,10 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     def run_chunk(n, budget, returns, lengths, hits):
         tc = time.perf_counter()
         result = dyna.dyna_chunk(
-            world.next_node, world.outcome, queried, width, height, world.start, world.goal,
-            cost, octile, cc, g, tentative, heap, pos, key1, learned, cell_known, seen, stamp,
-            path_move, through, visit, stack, stack_move, stack_next, stack_flag, done, state,
-            bounds,
-            settings["max_episode_steps"], budget, n, returns, lengths, hits, counters,
-            allowance[0],
+            dynamics, task, learned, values, walk, rounds, settings["max_episode_steps"], budget,
+            n, qlearning.EpisodeLog(returns, lengths, hits), allowance[0],
         )  # fmt: skip
-        if result[2] == kernels.PAUSED:
+        if result[2] == model.PAUSED:
             allowance[0] = _resize(
                 allowance[0], time.perf_counter() - tc, settings,
                 low=_MIN_PAUSE_STEPS, high=_MAX_PAUSE_STEPS,
@@ -708,16 +528,17 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     t1 = time.perf_counter()
     if state[dyna.FRESH] != 1:  # stopped at a limit: values for the start
         run_sweep()
-    q = dyna.dyna_q_table(width, height, world.goal, octile, cost, g, learned, cell_known, cc)
+    q = dyna.dyna_q_table(task, values.g, learned)
     seconds += init_seconds + (time.perf_counter() - t1)
     stats = {
-        "expansions": int(counters[0]),
-        "surprises": int(counters[1]),
-        "sweeps": int(counters[2]),
-        "rounds": int(counters[3]),
-        "known_blocked_cells": int((cell_known == kernels.BLOCKED).sum()),
+        "expansions": int(counters[dyna.N_EXPANSIONS]),
+        "surprises": int(counters[dyna.N_SURPRISES]),
+        "sweeps": int(counters[dyna.N_SWEEPS]),
+        "rounds": int(counters[dyna.N_ROUNDS]),
+        "known_blocked_cells": int((learned.cell_known == model.BLOCKED).sum()),
         **demo_stats,
     }
     return _finish(
-        spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats
-    )
+        spec, world, settings, q, history, episodes, steps, seconds, reason, dynamics.queried,
+        stats,
+    )  # fmt: skip

@@ -12,11 +12,29 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt, StrictStr
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictFloat,
+    StrictInt,
+    StrictStr,
+    model_validator,
+)
 
 from ..errors import InputError
 from ..grid import Grid, parse_cell
-from ..learn import DEFAULT_LEARNER, EXPLORATIONS, INITS, LEARNERS, Demonstration, demo_from_cells
+from ..learn import (
+    DEFAULT_LEARNER,
+    EXPLORATIONS,
+    INITS,
+    LEARNERS,
+    Demonstration,
+    LearnerName,
+    demo_from_cells,
+)
+from ..learn.settings import SETTING_NAMES, SettingError, resolve_settings
 
 __all__ = [
     "HARD_MAX_SIDE",
@@ -67,7 +85,7 @@ Demo = Annotated[
         examples=[[[3, 0], [2, 1], [1, 2]]],
     ),
 ]
-Learner = Literal[tuple(LEARNERS)]  # type: ignore[valid-type]
+Learner = LearnerName  # the names of LEARNERS
 Number = Annotated[StrictFloat | StrictInt, Field(ge=0, le=1e9)]
 Schedule = Annotated[
     Number | Annotated[list[Number], Field(min_length=3, max_length=3)],
@@ -250,6 +268,17 @@ class RunIn(MapIn):
         "seeded with their moves, 'dyna' starts with their moves known and explores no further "
         "than their cost",
     )
+
+    @model_validator(mode="after")
+    def _learner_settings(self) -> RunIn:
+        """What the fields cannot check alone (a setting the learner does not take, a schedule
+        out of range), checked by the learners' own validator
+        (:func:`qpath.learn.settings.resolve_settings`): a :class:`FieldError` naming the field."""
+        try:
+            resolve_settings(self.learner, **{name: getattr(self, name) for name in SETTING_NAMES})
+        except SettingError as exc:
+            raise FieldError(("body", exc.field), str(exc)) from None
+        return self
 
 
 class RunCreated(BaseModel):
