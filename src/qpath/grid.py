@@ -84,7 +84,7 @@ def check_metric(metric: str) -> Metric:
     """Return ``metric`` if it is a known metric, else raise :class:`InputError`."""
     if metric not in METRICS:
         raise InputError(f"unknown metric {metric!r}; choose one of {', '.join(METRICS)}")
-    return metric  # type: ignore[return-value]
+    return metric
 
 
 def move_costs(metric: Metric = "octile") -> np.ndarray:
@@ -202,7 +202,7 @@ class Grid:
     # --- geometry -------------------------------------------------------------------------
     @property
     def shape(self) -> tuple[int, int]:
-        return self.blocked.shape  # type: ignore[return-value]
+        return self.blocked.shape
 
     @property
     def height(self) -> int:

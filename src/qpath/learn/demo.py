@@ -454,7 +454,7 @@ def example_demos(
         nodes = np.flatnonzero(mask)
         nodes = nodes[np.argsort(order_key(detour[nodes]), kind="stable")][:candidates]
         shown = [
-            demo_via(grid, [grid.cell(n)], start=start_cell, goal=goal_cell, metric=metric,
+            demo_via(grid, [grid.cell(int(n))], start=start_cell, goal=goal_cell, metric=metric,
                      corner_cutting=corner_cutting)
             for n in nodes
         ]  # fmt: skip

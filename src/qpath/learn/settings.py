@@ -202,7 +202,7 @@ def resolve_settings(learner: str, *, cells: int | None = None, **given: Any) ->
     out["seed"] = int(seed)
     for name in ("max_episodes", "max_env_steps"):
         value = given.get(name)
-        out[name] = _count(d[name] if value is None else value, name)  # type: ignore[literal-required]
+        out[name] = _count(d[name] if value is None else value, name)
     steps = given.get("max_episode_steps")
     if steps is None and cells is not None:
         steps = default_episode_steps(spec.kind, cells)

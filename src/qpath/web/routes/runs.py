@@ -2,7 +2,8 @@
 delete runs, and read a run's reward curve. The server-sent events are in :mod:`.events`.
 
 A training is checked here before it is queued: the map, the server's limits, that the goal can
-be reached (the exact planner), the learner's settings and the demonstrations.
+be reached (the exact planner) and the demonstrations. The learner's settings are checked by
+:class:`~qpath.web.schemas.RunIn` with :func:`qpath.learn.settings.resolve_settings`.
 """
 
 from __future__ import annotations
@@ -14,8 +15,7 @@ from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import HTTPException
 from fastapi.responses import JSONResponse, Response
 
-from ...errors import InputError, NoPathError
-from ...learn import LEARNERS, Schedule
+from ...errors import NoPathError
 from ...plan import shortest_path
 from .. import schemas as s
 from ..deps import Limit, LimitsDep, Offset, RunId, RunnerDep, StoreDep, find_run
@@ -51,7 +51,6 @@ def create_run(
         shortest_path(grid, metric=body.metric, corner_cutting=body.corner_cutting)
     except NoPathError as exc:
         raise s.FieldError(("body", "goal"), f"the goal cannot be reached: {exc}") from None
-    _check_learner_settings(body)
     demos = s.demos_on_grid(body.demos, grid, corner_cutting=body.corner_cutting)
     settings = body.model_dump(exclude={"map", "start", "goal", "name", "map_id", "demos"})
     name = body.name or f"{grid.height}x{grid.width} {body.learner}"
@@ -142,41 +141,3 @@ def run_curve(
         raise HTTPException(404, f"run {run_id} has no curve ({record['status']})")
     data = arrays_from_bytes(blob)
     return bin_curve(data["returns"], data["elapsed"], max_points)
-
-
-_Q_ONLY = ("alpha", "gamma", "temperature", "epsilon", "init", "hit_penalty")
-
-
-def _check_learner_settings(body: s.RunIn) -> None:
-    """Cross-field checks the learner would otherwise fail on inside the worker."""
-    spec = LEARNERS[body.learner]
-    if body.exploration is not None and body.exploration not in spec.explorations:
-        raise s.FieldError(
-            ("body", "exploration"),
-            f"learner {body.learner!r} takes exploration "
-            + " or ".join(repr(e) for e in spec.explorations)
-            + (" only (it explores by optimism): leave it unset" if spec.kind != "q" else ""),
-        )
-    if spec.kind != "q":
-        for name in _Q_ONLY:
-            if getattr(body, name) is not None:
-                raise s.FieldError(
-                    ("body", name),
-                    f"{name} does not apply to learner {body.learner!r} (it plans with "
-                    "undiscounted costs on the model it learns): leave it unset",
-                )
-        return
-    exploration = body.exploration or spec.defaults.get("exploration", "boltzmann")
-    if body.temperature is not None and exploration != "boltzmann":
-        raise s.FieldError(("body", "temperature"), "temperature is for exploration 'boltzmann'")
-    if body.epsilon is not None and exploration != "epsilon":
-        raise s.FieldError(("body", "epsilon"), "epsilon is for exploration 'epsilon'")
-    placeholder = Schedule(1.0, 0.95, 0.01)
-    for name, upper in (("temperature", None), ("epsilon", 1.0)):
-        value = getattr(body, name)
-        if value is None:
-            continue
-        try:
-            Schedule.parse(value, name, placeholder, upper=upper)
-        except InputError as exc:
-            raise s.FieldError(("body", name), str(exc)) from None
