@@ -68,15 +68,12 @@ def test_learner_reaches_optimal_cost_on_paper_maps_for_20_seeds(learner, init, 
     assert failures == [], f"optimal {optimal}; failing (seed, stop, cost): {failures}"
 
 
-def test_paper_learner_reaches_optimal_on_paper_8x8_fast():
+def test_paper_learner_reaches_optimal_on_paper_8x8_for_21_seeds():
+    # how fast is a benchmark figure: benchmarks/learn_speed.py (BENCHMARKS.md), not a test
     grid = paper_8x8()
-    train(grid, learner="q", seed=0)  # load the compiled kernels
-    seconds = []
     for seed in range(21):
         result = train(grid, learner="q", seed=seed)
         assert result.converged and math.isclose(result.cost, 2 + 4 * math.sqrt(2))
-        seconds.append(result.train_seconds)
-    assert float(np.median(seconds)) <= 1e-3
 
 
 @pytest.mark.parametrize(

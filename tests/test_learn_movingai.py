@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from qpath.bench import sample_indices
 from qpath.learn import DEFAULT_LEARNER, train
 from qpath.plan import shortest_path
 
@@ -19,8 +20,7 @@ def test_best_learner_reaches_optimal_cost_on_movingai_scenarios(map_name):
     from qpath.maps import load_scenarios
 
     grid, scenarios = load_scenarios(movingai_file(f"{map_name}.map.scen"))
-    step = max(1, len(scenarios) // SAMPLE)
-    sample = scenarios[::step][:SAMPLE]  # spread over the buckets, short to long
+    sample = [scenarios[i] for i in sample_indices(len(scenarios), SAMPLE)]  # short to long
     failures = []
     for scenario in sample:
         result = train(grid, learner=DEFAULT_LEARNER, start=scenario.start, goal=scenario.goal)

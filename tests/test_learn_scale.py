@@ -12,6 +12,7 @@ import statistics
 import numpy as np
 import pytest
 
+from qpath.bench import sample_indices
 from qpath.grid import Grid
 from qpath.learn import DEFAULT_LEARNER, greedy_path, train
 from qpath.maps import load_scenarios, random_map
@@ -23,15 +24,11 @@ LARGE = ("random512-10-0", "maze512-1-0")
 SCENARIOS = 3  # evenly spaced over each file's buckets, short to long
 
 
-def _spread(count: int, sample: int) -> list[int]:
-    return [(2 * k + 1) * count // (2 * sample) for k in range(sample)]
-
-
 @pytest.fixture(scope="module", params=LARGE)
 def large_runs(request):
     grid, scenarios = load_scenarios(movingai_file(f"{request.param}.map.scen"))
     runs = []
-    for index in _spread(len(scenarios), SCENARIOS):
+    for index in sample_indices(len(scenarios), SCENARIOS):
         scenario = scenarios[index]
         result = train(grid, learner=DEFAULT_LEARNER, start=scenario.start, goal=scenario.goal)
         referee = shortest_path(grid, scenario.start, scenario.goal)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from qpath import Grid, NoPathError, astar_path, cost_to_goal, path_cost, shortest_path
-from qpath.bench import matches_scen
+from qpath.bench import matches_scen, sample_indices
 from qpath.grid import HIT_OBSTACLE, HIT_WALL
 from qpath.maps import load_scenarios
 
@@ -123,8 +123,7 @@ def test_referee_on_paper_examples(tmp_path):
 
 def _check_scenarios(name: str, sample: int | None) -> None:
     grid, scenarios = load_scenarios(movingai_file(f"{name}.map.scen"))
-    if sample is not None:
-        scenarios = scenarios[:: max(1, len(scenarios) // sample)]
+    scenarios = [scenarios[i] for i in sample_indices(len(scenarios), sample)]
     field_cache: dict = {}
     mismatches = []
     for sc in scenarios:
@@ -152,7 +151,7 @@ def test_referee_matches_sampled_scenarios_of_large_movingai_maps(name):
 @pytest.mark.parametrize("name", LARGE_MAPS)
 def test_astar_agrees_with_dijkstra_on_large_maps(name):
     grid, scenarios = load_scenarios(movingai_file(f"{name}.map.scen"))
-    for sc in scenarios[:: max(1, len(scenarios) // 5)]:
+    for sc in (scenarios[i] for i in sample_indices(len(scenarios), 5)):
         a = astar_path(grid, sc.start, sc.goal)
         d = shortest_path(grid, sc.start, sc.goal)
         assert a.cost == pytest.approx(d.cost, abs=1e-9)

@@ -208,19 +208,6 @@ def test_env_rollout_is_the_numba_kernel_rollout():
         env.step(int(action))
 
 
-@pytest.mark.parametrize(
-    "module",
-    ["actions", "env", "motion", "policy", "table", "train", "variants"],
-)
-def test_module_examples_run(module):
-    import doctest
-    import importlib
-
-    mod = importlib.import_module(f"qpath.robot.{module}")
-    failures, _ = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
-    assert failures == 0
-
-
 # --- the map argument ---------------------------------------------------------------------------
 def test_robotnav_without_arguments_is_the_papers_8x8_example():
     env = gymnasium.make(ROBOT_ENV_ID)

@@ -28,7 +28,23 @@ from scipy.sparse.csgraph import dijkstra
 from .errors import CellError, NoPathError
 from .grid import MOVED, Cell, CellLike, Grid, Metric, check_metric, move_costs
 
-__all__ = ["PathResult", "astar_path", "cost_to_goal", "path_cost", "shortest_path"]
+__all__ = [
+    "PathResult",
+    "astar_path",
+    "cost_to_goal",
+    "path_cost",
+    "same_cost",
+    "shortest_path",
+]
+
+
+def same_cost(cost: float, optimal: float) -> bool:
+    """Equal path costs up to rounding (``1e-9`` relative): how a path is checked as optimal.
+
+    >>> same_cost(7.656854249492381, 4 * 2**0.5 + 2), same_cost(7.66, 4 * 2**0.5 + 2)
+    (True, False)
+    """
+    return abs(cost - optimal) <= 1e-9 * max(1.0, abs(optimal))
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import InputError
 from ..grid import Cell
 from ..maps import Scenario, load_scenarios, resolve_scen_map
+from ..plan import same_cost
 
 __all__ = [
     "DEFAULT_TIME_LIMIT",
@@ -43,11 +44,6 @@ REFEREE = "referee"
 
 #: Seconds a learner may train on one scenario before the row says ``time_limit``.
 DEFAULT_TIME_LIMIT = 60.0
-
-
-def same_cost(cost: float, optimal: float) -> bool:
-    """Equal path costs up to rounding (``1e-9`` relative): how a path is checked as optimal."""
-    return abs(cost - optimal) <= 1e-9 * max(1.0, abs(optimal))
 
 
 def matches_scen(cost: float, optimal: float) -> bool:

@@ -152,9 +152,8 @@ def _training_kwargs(args: argparse.Namespace) -> dict[str, Any]:
 
 def run_solve(args: argparse.Namespace) -> int:
     """The handler of ``qpath solve``: 0 when the greedy path reaches the goal, else 1."""
-    from ..bench import same_cost
     from ..learn import train
-    from ..plan import shortest_path
+    from ..plan import same_cost, shortest_path
 
     grid = endpoints(load_map(args.map), args)
     demos = _read_demos(grid, args)

@@ -37,6 +37,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from ..plan import same_cost
 from .store import arrays_to_bytes
 
 __all__ = ["bin_curve", "decode", "encode", "serve_jobs", "train_settings"]
@@ -246,13 +247,12 @@ def _pack_result(grid, result, optimal) -> tuple[dict[str, Any], dict[str, bytes
     if cost is not None and not math.isfinite(cost):
         cost = None
     optimal_cost = float(optimal.cost)
-    tolerance = 1e-9 * max(1.0, optimal_cost)
     path = _as_cells(grid, result.path)
     nodes = [grid.node(tuple(cell)) for cell in path]
     summary = {
         "cost": cost,
         "optimal_cost": optimal_cost,
-        "optimal": bool(cost is not None and abs(cost - optimal_cost) <= tolerance),
+        "optimal": bool(cost is not None and same_cost(cost, optimal_cost)),
         "reached_goal": reached,
         "cost_ratio": (cost / optimal_cost if optimal_cost > 0 else 1.0)
         if cost is not None
