@@ -39,7 +39,7 @@ import itertools
 import json
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -161,7 +161,7 @@ def _text_cell(cell: Cell) -> str:
     return f"({cell[0]},{cell[1]})"
 
 
-def _cell_of(raw: object, shape: tuple[int, int], source, line) -> Cell:
+def _cell_of(raw: object, shape: tuple[int, int], source: str | None, line: int | None) -> Cell:
     """One demonstrated cell from a node number, a ``(row, col)`` pair or a ``"row,col"``."""
     try:
         if isinstance(raw, bool):
@@ -207,8 +207,8 @@ def _validate(
     cells: Sequence[Cell],
     lines: Sequence[int | None],
     grid: Grid,
-    start,
-    goal,
+    start: CellLike | None,
+    goal: CellLike | None,
     corner_cutting: bool,
     source: str | None,
 ) -> Demonstration:
@@ -257,7 +257,7 @@ def _validate(
     )
 
 
-def _check_grid(grid) -> None:
+def _check_grid(grid: object) -> None:
     if not isinstance(grid, Grid):
         raise InputError(f"grid must be a qpath Grid, got {type(grid).__name__}")
 
@@ -266,8 +266,8 @@ def demo_from_cells(
     cells: Iterable,
     grid: Grid,
     *,
-    start=None,
-    goal=None,
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
     corner_cutting: bool = False,
     source: str | None = None,
 ) -> Demonstration:
@@ -332,8 +332,8 @@ def parse_demo(
     grid: Grid,
     *,
     path: str | Path | None = None,
-    start=None,
-    goal=None,
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
     corner_cutting: bool = False,
 ) -> Demonstration:
     """Read a demonstration from ``text`` and check it on ``grid`` (see the module docstring).
@@ -355,7 +355,12 @@ def parse_demo(
 
 
 def read_demo(
-    path: str | Path, grid: Grid, *, start=None, goal=None, corner_cutting: bool = False
+    path: str | Path,
+    grid: Grid,
+    *,
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
+    corner_cutting: bool = False,
 ) -> Demonstration:
     """:func:`parse_demo` on the file at ``path`` (a missing or binary file is a clear error)."""
     from ..maps import _read_text  # the project's one file reader, with its messages
@@ -450,7 +455,11 @@ def example_demos(
     open_cells = reachable & ~dead_ends if (reachable & ~dead_ends).any() else reachable
     pool = dead_ends if dead_ends.any() else reachable
 
-    def best(mask, order_key, score):
+    def best(
+        mask: np.ndarray,
+        order_key: Callable[[np.ndarray], np.ndarray],
+        score: Callable[[float], float],
+    ) -> Demonstration:
         nodes = np.flatnonzero(mask)
         nodes = nodes[np.argsort(order_key(detour[nodes]), kind="stable")][:candidates]
         shown = [
@@ -470,7 +479,13 @@ def example_demos(
     return {name: replace(demo, source=name) for name, demo in shown.items()}
 
 
-def bind_demonstrations(demos, grid: Grid, start, goal, corner_cutting: bool) -> tuple:
+def bind_demonstrations(
+    demos: Iterable[Demonstration | Iterable[CellLike]] | None,
+    grid: Grid,
+    start: CellLike | None,
+    goal: CellLike | None,
+    corner_cutting: bool,
+) -> tuple[Demonstration, ...]:
     """Check every demonstration of ``demos`` for training on ``grid`` from ``start`` to
     ``goal``: a :class:`Demonstration` is checked again for this set-up, anything else is read
     as a sequence of cells (:func:`demo_from_cells`)."""
@@ -510,7 +525,7 @@ def bind_demonstrations(demos, grid: Grid, start, goal, corner_cutting: bool) ->
     return tuple(out)
 
 
-def check_for_world(demos, world: World) -> tuple[Demonstration, ...]:
+def check_for_world(demos: Iterable[object] | None, world: World) -> tuple[Demonstration, ...]:
     """The demonstrations of ``demos`` if each was validated for ``world``'s shape, endpoints
     and corner rule (what a learner may know); legality was checked when they were built."""
     if demos is None:
@@ -606,7 +621,9 @@ def demo_advice(cells: int, transitions: np.ndarray, weight: float) -> np.ndarra
     return advice
 
 
-def demo_potential(world: World, demos: Sequence[Demonstration], gamma: float, scale: float):
+def demo_potential(
+    world: World, demos: Sequence[Demonstration], gamma: float, scale: float
+) -> np.ndarray:
     """The shaping potential ``Phi(s) = scale * gamma ** (D(s) - 1)``, ``Phi(goal) = 0``.
 
     ``D(s) = min_k (d_free(s, s_k) + L_k)`` over the demonstrated cells ``s_k`` with ``L_k``
@@ -670,7 +687,9 @@ def prepare_q_learner(world: World, demos: Sequence[Demonstration], q: np.ndarra
     return stats, certified
 
 
-def resolve_demo_settings(kind: str, settings: dict, demos: tuple, shaping) -> None:
+def resolve_demo_settings(
+    kind: str, settings: dict, demos: tuple[Demonstration, ...], shaping: object
+) -> None:
     """Add ``demos`` (how many) and ``demo_shaping`` (the potential's scale) to ``settings``."""
     if shaping is not None:
         if isinstance(shaping, bool) or not isinstance(shaping, (int, float, np.number)):

@@ -88,7 +88,9 @@ class Schedule:
     floor: float = 0.0
 
     @classmethod
-    def parse(cls, value, name: str, default: Schedule, *, upper: float | None = None) -> Schedule:
+    def parse(
+        cls, value: object, name: str, default: Schedule, *, upper: float | None = None
+    ) -> Schedule:
         """Read ``value``: ``None`` (``default``), a number (the start value, default decay and
         floor, the floor capped at the start), or ``(start, decay, floor)``."""
         if value is None:

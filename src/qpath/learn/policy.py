@@ -26,12 +26,14 @@ import os
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal, overload
 
 import numpy as np
 
 from .._atomic import atomic_write_bytes
 from ..errors import CellError, PolicyError
 from ..grid import METRICS, Cell, Grid
+from .result import GreedyPath, TrainingResult, greedy_path
 
 __all__ = ["FORMAT_VERSION", "Policy", "load_policy", "save_policy"]
 
@@ -76,10 +78,8 @@ class Policy:
         """The map the policy was learned on, with its start and goal."""
         return Grid(self.blocked, start=self.start, goal=self.goal)
 
-    def greedy_path(self, grid: Grid, *, max_len: int | None = None):
+    def greedy_path(self, grid: Grid, *, max_len: int | None = None) -> GreedyPath:
         """The greedy path of this policy on ``grid`` (which must be its map)."""
-        from .result import greedy_path
-
         self.check_grid(grid)
         return greedy_path(
             self.q_table,
@@ -117,7 +117,7 @@ class Policy:
             )
 
 
-def save_policy(path: str | os.PathLike, result, grid: Grid) -> None:
+def save_policy(path: str | os.PathLike, result: TrainingResult, grid: Grid) -> None:
     """Save the Q-table of ``result`` (a :class:`~qpath.learn.TrainingResult`) for ``grid``.
 
     The fingerprint is that of ``grid`` with the goal the policy was trained for.
@@ -178,7 +178,13 @@ def load_policy(path: str | os.PathLike, grid: Grid | None = None) -> Policy:
     return policy
 
 
-def _scalar(fields: dict, key: str, kind: str, name: str):
+@overload
+def _scalar(fields: dict, key: str, kind: Literal["int"], name: str) -> int: ...
+@overload
+def _scalar(fields: dict, key: str, kind: Literal["bool"], name: str) -> bool: ...
+@overload
+def _scalar(fields: dict, key: str, kind: Literal["str"], name: str) -> str: ...
+def _scalar(fields: dict, key: str, kind: str, name: str) -> int | bool | str:
     value = fields[key]
     if value.shape != ():
         raise PolicyError(f"{name}: field {key!r} must be a single value")

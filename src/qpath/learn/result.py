@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from ..grid import MOVED, Cell, Grid
+from ..grid import MOVED, Cell, CellLike, Grid
 from .world import World
 
 __all__ = ["STOP_REASONS", "GreedyPath", "TrainingResult", "TrainingSnapshot", "greedy_path"]
@@ -55,8 +55,8 @@ def greedy_path(
     q_table: np.ndarray,
     world_or_grid: World | Grid,
     *,
-    start=None,
-    goal=None,
+    start: CellLike | None = None,
+    goal: CellLike | None = None,
     metric: str = "octile",
     corner_cutting: bool = False,
     max_len: int | None = None,

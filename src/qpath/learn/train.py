@@ -176,7 +176,7 @@ def train_world(
     return _run_dyna(spec, world, settings, progress, demos)
 
 
-def _progress_with_snapshot(progress) -> Callable[..., object] | None:
+def _progress_with_snapshot(progress: Callable[..., object] | None) -> Progress | None:
     """``progress`` as a callback of four arguments (a three-argument one skips the snapshot)."""
     if progress is None:
         return None
@@ -254,7 +254,14 @@ class _History:
         self.hits: list[np.ndarray] = []
         self.seconds: list[np.ndarray] = []
 
-    def add(self, returns, lengths, hits, t_start: float, t_end: float) -> None:
+    def add(
+        self,
+        returns: np.ndarray,
+        lengths: np.ndarray,
+        hits: np.ndarray,
+        t_start: float,
+        t_end: float,
+    ) -> None:
         self.returns.append(returns)
         self.lengths.append(lengths)
         self.hits.append(hits)
@@ -262,8 +269,8 @@ class _History:
         share = np.cumsum(lengths) / total if total > 0 else np.linspace(1, 1, len(lengths))
         self.seconds.append(t_start + (t_end - t_start) * share)
 
-    def arrays(self):
-        def cat(parts, dtype):
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        def cat(parts: list[np.ndarray], dtype: type) -> np.ndarray:
             return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype=dtype)
 
         return (
@@ -274,8 +281,17 @@ class _History:
         )
 
 
+#: ``run_chunk(n_episodes, step_budget, returns, lengths, hits) -> (ran, used, status)``
+RunChunk = Callable[[int, int, np.ndarray, np.ndarray, np.ndarray], tuple[int, int, int]]
+#: the progress callback as :func:`_progress_with_snapshot` returns it (four arguments)
+Progress = Callable[[int, int, float, TrainingSnapshot | None], object]
+
+
 def _loop(
-    settings: dict, run_chunk, progress, q_table=None
+    settings: dict,
+    run_chunk: RunChunk,
+    progress: Progress | None,
+    q_table: np.ndarray | None = None,
 ) -> tuple[_History, int, int, float, str]:
     """Call ``run_chunk(n_episodes, step_budget, returns, lengths, hits)`` until a stop;
     ``progress`` gets a snapshot with ``q_table``, the learner's live table (if it has one)."""
@@ -315,7 +331,19 @@ def _loop(
         return history, episodes, steps, time.perf_counter() - t0, reason
 
 
-def _finish(spec, world, settings, q, history, episodes, steps, seconds, reason, queried, stats):
+def _finish(
+    spec: LearnerSpec,
+    world: World,
+    settings: dict,
+    q: np.ndarray,
+    history: _History,
+    episodes: int,
+    steps: int,
+    seconds: float,
+    reason: str,
+    queried: np.ndarray,
+    stats: dict,
+) -> TrainingResult:
     returns, lengths, hits, secs = history.arrays()
     walk = greedy_path(q, world)
     return TrainingResult(
@@ -340,7 +368,7 @@ def _finish(spec, world, settings, q, history, episodes, steps, seconds, reason,
     )
 
 
-def _trivial_result(spec, world, settings) -> TrainingResult:
+def _trivial_result(spec: LearnerSpec, world: World, settings: dict) -> TrainingResult:
     q = np.zeros((world.cells, 8))
     queried = np.zeros((world.cells, 8), dtype=bool)
     return _finish(spec, world, settings, q, _History(), 0, 0, 0.0, "converged", queried, {})
@@ -351,7 +379,9 @@ def _dynamics(world: World) -> Dynamics:
     return Dynamics(world.next_node, world.outcome, np.zeros((world.cells, 8), dtype=np.bool_))
 
 
-def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) -> np.ndarray:
+def initial_q(
+    world: World, init: str, gamma: float, hit_penalty: float, rng: np.ndarray
+) -> np.ndarray:
     """The initial Q-table: ``zero``, ``random`` (uniform in [0, 0.01)) or ``heuristic``.
 
     ``heuristic`` is optimistic: ``Q0(s, a) = gamma ** (c_a + h(s'_free) - 1)`` with ``h`` the
@@ -383,7 +413,13 @@ def initial_q(world: World, init: str, gamma: float, hit_penalty: float, rng) ->
     return q
 
 
-def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
+def _run_q(
+    spec: LearnerSpec,
+    world: World,
+    settings: dict,
+    progress: Progress | None,
+    demos: tuple[demo.Demonstration, ...] = (),
+) -> TrainingResult:
     height, width = world.shape
     cells = world.cells
     gamma = settings["gamma"]
@@ -436,7 +472,9 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
             )  # fmt: skip
     demo_seconds = time.perf_counter() - t0
 
-    def run_chunk(n, budget, returns, lengths, hits):
+    def run_chunk(
+        n: int, budget: int, returns: np.ndarray, lengths: np.ndarray, hits: np.ndarray
+    ) -> tuple[int, int, int]:
         return qlearning.q_chunk(
             dynamics, task, rule, q, learned, explorer, scratch, replays, budget, n,
             qlearning.EpisodeLog(returns, lengths, hits),
@@ -452,7 +490,13 @@ def _run_q(spec, world, settings, progress, demos=()) -> TrainingResult:
     )  # fmt: skip
 
 
-def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
+def _run_dyna(
+    spec: LearnerSpec,
+    world: World,
+    settings: dict,
+    progress: Progress | None,
+    demos: tuple[demo.Demonstration, ...] = (),
+) -> TrainingResult:
     t0 = time.perf_counter()
     height, width = world.shape
     cells = world.cells
@@ -491,7 +535,7 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
         bounds[dyna.CAP] = cheapest * (1.0 + 1e-9) + 1e-9  # (a hair over: float sums differ)
         demo_stats = {"demo_transitions": len(transitions), "demo_model_seeded": True}
 
-    def run_sweep():
+    def run_sweep() -> None:
         dyna.sweep_start(task, values, learned, np.inf, rounds)
         state[dyna.FRESH] = 1
 
@@ -503,7 +547,9 @@ def _run_dyna(spec, world, settings, progress, demos=()) -> TrainingResult:
     # progress callback are honoured inside an episode too
     allowance = [_FIRST_PAUSE_STEPS]
 
-    def run_chunk(n, budget, returns, lengths, hits):
+    def run_chunk(
+        n: int, budget: int, returns: np.ndarray, lengths: np.ndarray, hits: np.ndarray
+    ) -> tuple[int, int, int]:
         tc = time.perf_counter()
         result = dyna.dyna_chunk(
             dynamics, task, learned, values, walk, rounds, settings["max_episode_steps"], budget,

@@ -20,7 +20,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import CellError, InputError
-from ..grid import MOVE_DELTAS, Grid, check_metric, move_costs
+from ..grid import MOVE_DELTAS, CellLike, Grid, check_metric, move_costs
 
 __all__ = ["World"]
 
@@ -52,8 +52,8 @@ class World(NamedTuple):
         grid: Grid,
         metric: str = "octile",
         corner_cutting: bool = False,
-        start=None,
-        goal=None,
+        start: CellLike | None = None,
+        goal: CellLike | None = None,
     ) -> World:
         """The world of ``grid`` (start / goal default to the grid's own; cells or node numbers)."""
         if not isinstance(grid, Grid):

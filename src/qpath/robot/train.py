@@ -144,7 +144,9 @@ class TrainResult:
     seconds: float = 0.0
 
 
-def _stage_maps(stage: Stage, seed: int, stage_index: int, corner_cutting: bool):
+def _stage_maps(
+    stage: Stage, seed: int, stage_index: int, corner_cutting: bool
+) -> tuple[list[Grid], np.ndarray, np.ndarray]:
     from ..maps import random_map
 
     grids = [
@@ -350,7 +352,9 @@ def train_table(
     )
 
 
-def _calibrate(values, variant, seed, config) -> tuple[RuntimePolicy, list[dict]]:
+def _calibrate(
+    values: np.ndarray, variant: Variant, seed: int, config: TrainConfig
+) -> tuple[RuntimePolicy, list[dict]]:
     from ..maps import random_map
     from ..plan import shortest_path
 

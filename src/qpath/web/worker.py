@@ -30,14 +30,19 @@ import signal
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from ..plan import same_cost
+
+if TYPE_CHECKING:
+    from ..grid import Cell, Grid
+    from ..learn import TrainingResult, TrainingSnapshot
+    from ..plan import PathResult
 from .store import arrays_to_bytes
 
 __all__ = ["bin_curve", "decode", "encode", "serve_jobs", "train_settings"]
@@ -154,7 +159,9 @@ class _Reporter:
     so its live view has the curve but no path).
     """
 
-    def __init__(self, grid, metric: str, corner_cutting: bool, send: Callable[..., None]):
+    def __init__(
+        self, grid: Grid, metric: str, corner_cutting: bool, send: Callable[..., None]
+    ) -> None:
         self.grid = grid
         self.metric = metric
         self.corner_cutting = corner_cutting
@@ -162,7 +169,9 @@ class _Reporter:
         self.last = 0.0
         self.parent = os.getppid()
 
-    def __call__(self, episodes_done: int, env_steps: int, seconds: float, snapshot) -> None:
+    def __call__(
+        self, episodes_done: int, env_steps: int, seconds: float, snapshot: TrainingSnapshot
+    ) -> None:
         if os.getppid() != self.parent:  # the server is gone: stop training for nobody
             raise SystemExit(0)
         now = time.monotonic()
@@ -229,7 +238,7 @@ def _finite(values: np.ndarray) -> list[float]:
     return np.nan_to_num(np.asarray(values, dtype=np.float64), nan=0.0).tolist()
 
 
-def _as_cells(grid, path) -> list[list[int]]:
+def _as_cells(grid: Grid, path: Sequence[Cell | int] | None) -> list[list[int]]:
     out = []
     for item in path if path is not None else []:
         if isinstance(item, (int, np.integer)):
@@ -240,7 +249,9 @@ def _as_cells(grid, path) -> list[list[int]]:
     return out
 
 
-def _pack_result(grid, result, optimal) -> tuple[dict[str, Any], dict[str, bytes]]:
+def _pack_result(
+    grid: Grid, result: TrainingResult, optimal: PathResult
+) -> tuple[dict[str, Any], dict[str, bytes]]:
     """The JSON result and the ``.npz`` blobs of a finished training."""
     reached = bool(result.reached_goal)
     cost = float(result.cost) if reached and result.cost is not None else None
@@ -248,7 +259,7 @@ def _pack_result(grid, result, optimal) -> tuple[dict[str, Any], dict[str, bytes
         cost = None
     optimal_cost = float(optimal.cost)
     path = _as_cells(grid, result.path)
-    nodes = [grid.node(tuple(cell)) for cell in path]
+    nodes = [grid.node((row, col)) for row, col in path]
     summary = {
         "cost": cost,
         "optimal_cost": optimal_cost,
@@ -280,7 +291,7 @@ def _pack_result(grid, result, optimal) -> tuple[dict[str, Any], dict[str, bytes
     return summary, blobs
 
 
-def _policy_bytes(result, grid) -> bytes:
+def _policy_bytes(result: TrainingResult, grid: Grid) -> bytes:
     """The policy ``.npz`` as bytes (written by :func:`qpath.learn.policy.save_policy`)."""
     from ..learn.policy import save_policy
 
