@@ -156,6 +156,7 @@ def rng_next(x):
 
 @nb.njit(cache=True)
 def policy_greedy(row):
+    """The first action with ``row``'s highest value (at run time and in training alike)."""
     best = 0
     for a in range(1, row.size):
         if row[a] > row[best]:
@@ -191,6 +192,15 @@ def policy_decide(row, mode, param, lut, rng):
     return n - 1, rng  # unreachable: threshold < total
 
 
+@nb.njit(cache=True, inline="always")
+def _trace_row(trace, i, row, col, heading, action):
+    """Row ``i`` of a :func:`run_table` trace: ``row, col, heading, action``."""
+    trace[i, 0] = row
+    trace[i, 1] = col
+    trace[i, 2] = heading
+    trace[i, 3] = action
+
+
 @nb.njit(cache=True)
 def run_table(
     blocked, start_row, start_col, goal_row, goal_col, heading, table, codes, sizes,
@@ -211,20 +221,14 @@ def run_table(
     for step in range(max_steps):
         if row == goal_row and col == goal_col:
             if record:
-                trace[step, 0] = row
-                trace[step, 1] = col
-                trace[step, 2] = heading
-                trace[step, 3] = -1
+                _trace_row(trace, step, row, col, heading, -1)
             return True, step, length, walls, obstacles, rng
         state = env_observe(
             blocked, row, col, heading, goal_row, goal_col, last, codes, sizes, corner
         )
         action, rng = policy_decide(table[state], mode, param, lut, rng)
         if record:
-            trace[step, 0] = row
-            trace[step, 1] = col
-            trace[step, 2] = heading
-            trace[step, 3] = action
+            _trace_row(trace, step, row, col, heading, action)
         row2, col2, heading, last, direction = env_action(
             blocked, row, col, heading, action, corner
         )
@@ -237,10 +241,7 @@ def run_table(
         row, col = row2, col2
     reached = row == goal_row and col == goal_col
     if record:
-        trace[max_steps, 0] = row
-        trace[max_steps, 1] = col
-        trace[max_steps, 2] = heading
-        trace[max_steps, 3] = -1
+        _trace_row(trace, max_steps, row, col, heading, -1)
     return reached, max_steps, length, walls, obstacles, rng
 
 

@@ -222,11 +222,7 @@ def _choose(q_row, epsilon, temperature):
         return q_row.size - 1
     if np.random.random() < epsilon:
         return np.random.randint(q_row.size)
-    best = 0
-    for a in range(1, q_row.size):
-        if q_row[a] > q_row[best]:
-            best = a
-    return best
+    return kernels.policy_greedy(q_row)
 
 
 @nb.njit(cache=True)
