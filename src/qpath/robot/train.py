@@ -144,7 +144,9 @@ class TrainResult:
     seconds: float = 0.0
 
 
-def _stage_maps(stage: Stage, seed: int, stage_index: int, corner_cutting: bool):
+def _stage_maps(
+    stage: Stage, seed: int, stage_index: int, corner_cutting: bool
+) -> tuple[list[Grid], np.ndarray, np.ndarray]:
     from ..maps import random_map
 
     grids = [
@@ -220,11 +222,7 @@ def _choose(q_row, epsilon, temperature):
         return q_row.size - 1
     if np.random.random() < epsilon:
         return np.random.randint(q_row.size)
-    best = 0
-    for a in range(1, q_row.size):
-        if q_row[a] > q_row[best]:
-            best = a
-    return best
+    return kernels.policy_greedy(q_row)
 
 
 @nb.njit(cache=True)
@@ -350,7 +348,9 @@ def train_table(
     )
 
 
-def _calibrate(values, variant, seed, config) -> tuple[RuntimePolicy, list[dict]]:
+def _calibrate(
+    values: np.ndarray, variant: Variant, seed: int, config: TrainConfig
+) -> tuple[RuntimePolicy, list[dict]]:
     from ..maps import random_map
     from ..plan import shortest_path
 
