@@ -1,4 +1,4 @@
-"""Learners see the map only through the transitions they try (DESIGN.md, honesty rules).
+"""Learners see the map only through the transitions they try (the README's honesty rule).
 
 Every (state, move) a training run queries is recorded; every entry of the dynamics that was
 *not* queried is then replaced by garbage, and the same run (same seed) must give the identical

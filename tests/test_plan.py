@@ -17,7 +17,7 @@ from qpath.maps import load_scenarios
 
 from .conftest import LARGE_MAPS, SMALL_MAPS, movingai_file
 
-# An independent statement of the move rules, written from DESIGN.md, for brute force.
+# An independent statement of the move rules, written from the README's move rules, for brute force.
 DELTAS = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
 
 

@@ -1,9 +1,9 @@
 """The grid map model: cells, node numbers, the one move table, move costs, the corner rule.
 
-Conventions (DESIGN.md): a cell is ``(row, col)``, 0-based, row 0 at the top; its node number is
-``row * width + col``. The 8 moves are, in this fixed order, N, NE, E, SE, S, SW, W, NW. A move off
-the map is a *wall hit*, a move into a blocked cell (or, without corner cutting, a diagonal move
-past a blocked orthogonal neighbour) an *obstacle hit*: the robot stays where it is.
+Conventions (the README's "Maps"): a cell is ``(row, col)``, 0-based, row 0 at the top; its node
+number is ``row * width + col``. The 8 moves are, in this fixed order, N, NE, E, SE, S, SW, W,
+NW. A move off the map is a *wall hit*, a move into a blocked cell (or, without corner cutting, a
+diagonal move past a blocked orthogonal neighbour) an *obstacle hit*: the robot stays where it is.
 
 >>> g = Grid.from_rows(["..#", "...", "S.G"])
 >>> g.shape, g.start, g.goal, g.node((2, 2))

@@ -5,7 +5,7 @@ the map's corner rule. It is read from a text file (one cell a line, a node numb
 ``row,col`` ``6,2``; ``#`` starts a comment), from a JSON list of cells (``[50, 42]``,
 ``[[6, 2], [5, 2]]`` or ``["6,2", "5,2"]``) or from a string of cells (``"50 42 34"``).
 
-Two layers, kept apart on purpose (DESIGN.md, honesty rules):
+Two layers, kept apart on purpose (the README's honesty rule):
 
 * **Validation** (:func:`parse_demo`, :func:`read_demo`, :func:`demo_from_cells`) reads the
   :class:`~qpath.grid.Grid`, outside every learner and before training. Every problem is a

@@ -5,7 +5,7 @@ One module a concept: :mod:`~qpath.maps.ascii`, :mod:`~qpath.maps.movingai`,
 :func:`write_map` by suffix), :mod:`~qpath.maps.scen` (scenarios), :mod:`~qpath.maps.generators`
 and :mod:`~qpath.maps._text` (the one file reader). This package re-exports their public names.
 
-File formats (DESIGN.md):
+File formats (as the README's "Maps" section gives them):
 
 - **ASCII**: one row a line; ``.`` free, ``#`` or ``@`` blocked, ``S`` start, ``G`` goal; blank
   lines and lines starting with ``;`` are ignored; LF, CRLF or CR line ends.

@@ -104,7 +104,7 @@ class FieldError(Exception):
 
 # --- maps -------------------------------------------------------------------------------------
 class MapIn(BaseModel):
-    """A map as sent by the page: ASCII rows in the DESIGN.md legend, start and goal."""
+    """A map as sent by the page: ASCII rows in the README's map legend, start and goal."""
 
     model_config = ConfigDict(
         extra="forbid",
