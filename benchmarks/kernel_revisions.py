@@ -1,4 +1,4 @@
-"""The Q kernels' throughput at two git revisions, side by side in one run.
+"""The learners' kernels at two git revisions, side by side in one run.
 
 Each revision is checked out into a temporary git worktree; every measurement runs in a fresh
 subprocess with that worktree's ``src`` first on ``sys.path``, alternating between the
