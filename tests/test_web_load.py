@@ -95,9 +95,9 @@ def test_fifty_concurrent_clients_are_all_answered_and_kept_after_a_kill(tmp_pat
                     barrier.wait(10)
                     response = http.post("/api/runs", json=_body(index))
                     answers[index] = (response.status_code, response.json())
-            except Exception as exc:
-                # Any failure, on purpose: raised in this thread it would be lost; recorded,
-                # the main thread's `assert not errors` names it (httpx, barrier, bad JSON).
+            except (httpx.HTTPError, threading.BrokenBarrierError, ValueError) as exc:
+                # raised in this thread it would be lost: recorded, the main thread's
+                # `assert not errors` names it (a transport error, a broken barrier, bad JSON)
                 errors.append(f"client {index}: {type(exc).__name__}: {exc}")
 
         threads = [threading.Thread(target=client, args=(i,)) for i in range(CLIENTS)]
