@@ -60,6 +60,8 @@ from .model import (
     UNREACHABLE,
     distance,
     free_target,
+    sift_down,
+    sift_up,
     untried_fails,
 )
 from .world import DELTA_COL, DELTA_ROW, env_step
@@ -173,7 +175,7 @@ class Rounds(NamedTuple):
         return cls(np.zeros(STATE_SIZE, dtype=np.int64), bounds, np.zeros(4, dtype=np.int64))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def sweep(start, task, values, model, limit):
     """``V`` of the learned model, backwards from the goal in order of ``V(s) + h(start, s)``,
     until ``V(start)`` is final, or until that order passes ``limit`` (then ``V(start) > limit``
@@ -188,8 +190,14 @@ def sweep(start, task, values, model, limit):
     ``pos`` (place in the heap, ``-1`` never queued, ``-2`` expanded) and ``key1`` are scratch
     (all in ``values``, :class:`SweepArrays`); ``start`` is where the sweep is focused (the
     task's start, or the robot). The optimistic rule is :func:`~qpath.learn.model.untried_fails`
-    (on cell values); the heap sifts are written out here on purpose: as the array-taking
-    inline helpers of :mod:`.model` they measured a few percent slower in this loop.
+    (on cell values), the heap's sifts :func:`~qpath.learn.model.sift_up` /
+    :func:`~qpath.learn.model.sift_down` (with ``tentative`` as the second key).
+
+    Compiled without numba's reference counting (``_nrt=False``; the sweep allocates nothing,
+    and numba refuses to compile an allocation there): the arrays the inline sifts bind cost
+    one incref / decref pair each per call, which measured 5-18% fewer env steps per second of
+    dyna training (as plain ``@njit`` helpers 3-17%); without it the shared sifts run as fast
+    as the sifts written out here did (``benchmarks`` 256x256 random map, maze512-1-0).
     """
     goal = task.goal
     width = task.width
@@ -223,25 +231,7 @@ def sweep(start, task, values, model, limit):
         size -= 1
         if size > 0:  # the last entry to the root, sifted down
             moved = heap[size]
-            m1 = key1[moved]
-            m2 = tentative[moved]
-            i = 0
-            while True:
-                child = 2 * i + 1
-                if child >= size:
-                    break
-                c = heap[child]
-                if child + 1 < size:
-                    d = heap[child + 1]
-                    if key1[d] < key1[c] or (key1[d] == key1[c] and tentative[d] < tentative[c]):
-                        child += 1
-                        c = d
-                if key1[c] < m1 or (key1[c] == m1 and tentative[c] < m2):
-                    heap[i] = c
-                    pos[c] = i
-                    i = child
-                else:
-                    break
+            i = sift_down(heap, pos, key1, tentative, size, 0, key1[moved], tentative[moved])
             heap[i] = moved
             pos[moved] = i
         value = tentative[u]
@@ -280,15 +270,7 @@ def sweep(start, task, values, model, limit):
                 if i < 0:
                     i = size
                     size += 1
-                while i > 0:  # sift up (a key only ever decreases)
-                    parent = (i - 1) >> 1
-                    other = heap[parent]
-                    if k1 < key1[other] or (k1 == key1[other] and cand < tentative[other]):
-                        heap[i] = other
-                        pos[other] = i
-                        i = parent
-                    else:
-                        break
+                i = sift_up(heap, pos, key1, tentative, i, k1, cand)  # a key only decreases
                 heap[i] = w
                 pos[w] = i
     return expansions, lower
