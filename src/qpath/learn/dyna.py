@@ -433,7 +433,9 @@ def dyna_chunk(dynamics, task, model, values, walk, rounds, max_episode_steps, s
     :data:`ROUND`, :data:`N_EXPANSIONS`). Every step of every phase is written out here (one
     :func:`env_step` per step and :func:`_record`); the step's five lines stand in three phases
     on purpose: as an ``inline="always"`` helper taking the arrays they measured about 10% fewer
-    env steps per second.
+    env steps per second, and the loop restructured so that one step serves all three phases
+    (each phase picks the move, one step, each phase takes in the outcome) 13-18% fewer
+    (2026-12-15).
     """
     next_node = dynamics.next_node
     outcome = dynamics.outcome

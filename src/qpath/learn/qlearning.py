@@ -248,7 +248,11 @@ def q_chunk(dynamics, task, rule, q, model, explorer, scratch, replays, step_bud
     ``inline="always"`` helpers of :mod:`.model` (the observe rule, the row max) and
     :func:`~qpath.learn.world.env_step`, the gate to the dynamics. The Q update is written out
     twice (the step and the backward replay) on purpose: as an inline helper it measured 20-30%
-    fewer env steps per second (``benchmarks/kernel_revisions.py``).
+    fewer env steps per second (``benchmarks/kernel_revisions.py``), and the step and the replay
+    as one loop sharing one update body 1-3% fewer in 10 of its 12 rows (2026-12-15; another
+    order of that loop's branches, up to 10% fewer). (:func:`~qpath.learn.dyna.sweep` shares
+    its inline helpers at no cost by compiling without reference counting; this kernel cannot,
+    it calls :func:`certified`, whose lower bound allocates.)
     """
     next_node = dynamics.next_node
     outcome = dynamics.outcome
