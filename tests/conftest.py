@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import contextlib
+import shutil
 import socket
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -102,3 +104,14 @@ def is_legal(grid, path, corner_cutting: bool = False) -> bool:
         if there not in moves:
             return False
     return True
+
+
+def tool_command(name: str) -> list[str]:
+    """The command of a test tool (ruff, mypy, lint-imports): beside this Python, else on PATH."""
+    exe = Path(sys.executable).with_name(name)
+    if exe.exists():
+        return [str(exe)]
+    found = shutil.which(name)
+    if found is None:
+        pytest.fail(f"{name} is not installed: install the test extras (pip install -e '.[test]')")
+    return [found]

@@ -5,7 +5,6 @@ library."""
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 import sys
 from collections.abc import Iterable, Mapping
@@ -14,23 +13,12 @@ from pathlib import Path
 import grimp
 import pytest
 
+from .conftest import tool_command
+
 ROOT = Path(__file__).resolve().parents[1]
 
 CORE = ("qpath.grid", "qpath.maps", "qpath.plan", "qpath.errors", "qpath._atomic")
 CORE_EXTERNALS = {"numpy", "scipy", "numba"}
-
-
-#: Module cycles in files of other work in progress, allowed until they are broken. Do not add.
-def _lint_imports() -> list[str]:
-    exe = Path(sys.executable).with_name("lint-imports")
-    if exe.exists():
-        return [str(exe)]
-    found = shutil.which("lint-imports")
-    if found is None:
-        pytest.fail(
-            "lint-imports is not installed: install the test extras (pip install -e '.[test]')"
-        )
-    return [found]
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +88,7 @@ def test_cycle_finder_finds_a_cycle_and_only_cycles():
 
 def test_import_linter_contracts_are_kept():
     proc = subprocess.run(
-        [*_lint_imports(), "--no-cache"], cwd=ROOT, capture_output=True, text=True
+        [*tool_command("lint-imports"), "--no-cache"], cwd=ROOT, capture_output=True, text=True
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
