@@ -6,9 +6,14 @@
     ├── InputError             bad input from a user; the CLI exits with code 2
     │   ├── MapFormatError     a map / scenario / JSON file that cannot be read (file, line, column)
     │   ├── CellError          a cell outside the map, on a blocked cell, or malformed
-    │   └── PolicyError        a policy file that is corrupt or belongs to another map
+    │   ├── PolicyError        a policy file that is corrupt or belongs to another map
+    │   ├── SettingError       a learner setting out of range or not for that learner (its
+    │   │                      ``field``; :mod:`qpath.learn.settings`)
+    │   └── DemoError          a demonstration that is not a legal path (:mod:`qpath.learn.demo`)
     └── NoPathError            no path from start to goal; the CLI exits with code 1
 
+The two learner errors live beside the code that raises them (the core below ``learn`` does not
+know them); both are ``InputError``s.
 ``InputError`` also derives from ``ValueError`` so generic callers can catch it as such.
 """
 
