@@ -11,7 +11,6 @@ Exit codes: 0 success, 1 no path (or a check that failed), 2 bad input.
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 
 from .. import __version__
@@ -75,7 +74,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     return run_handler(run, args)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -36,11 +36,9 @@ Exit code 0 when every row is optimal, 1 otherwise."""
 
 
 def _learner_names() -> str:
-    try:
-        from ..learn import DEFAULT_LEARNER, LEARNERS
-    except ImportError:  # pragma: no cover - learners always ship with qpath
-        return "referee"
-    return ", ".join(["referee", *LEARNERS]) + f"; default: {DEFAULT_LEARNER}"
+    from ..bench import available_solvers, default_solver
+
+    return ", ".join(available_solvers()) + f"; default: {default_solver()}"
 
 
 def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

@@ -128,8 +128,9 @@ def endpoints(grid: Grid, args: argparse.Namespace) -> Grid:
         raise InputError("no start: the map has no S; give --start CELL")
     if goal is None and grid.goal is None:
         raise InputError("no goal: the map has no G; give --goal CELL")
-    start, goal = grid.endpoints(start, goal)
-    return grid.replace(start=start, goal=goal)
+    return grid.replace(
+        start=grid.start if start is None else start, goal=grid.goal if goal is None else goal
+    )
 
 
 def cell_json(cell: Cell) -> list[int]:
@@ -189,9 +190,6 @@ def run_handler(run: Handler, args: argparse.Namespace) -> int:
         return run(args)
     except UsageError as exc:  # a check of the arguments that argparse cannot make
         return usage_error(exc)
-    except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
     except NoPathError as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)
         return 1

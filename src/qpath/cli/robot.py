@@ -19,6 +19,7 @@ from .common import (
     add_command,
     add_endpoint_options,
     add_json_option,
+    cell_json,
     endpoints,
     print_json,
 )
@@ -256,10 +257,6 @@ def _runtime(text: str | None, table: RobotTable) -> RuntimePolicy:
     return RuntimePolicy(mode, number)  # type: ignore[arg-type]
 
 
-def _print_json(obj: object) -> None:
-    print_json(obj, allow_nan=False)
-
-
 def _finite(x: float) -> float | None:
     return x if isinstance(x, (int, float)) and math.isfinite(x) else None
 
@@ -280,7 +277,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     size = write_table(result.table, args.output)
     table = result.table
     if args.json:
-        _print_json(
+        print_json(
             {
                 "table": args.output,
                 "bytes": size,
@@ -297,7 +294,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
                     for row in result.calibration
                 ],
                 "config": config.to_json(),
-            }
+            },
+            allow_nan=False,
         )
         return 0
     print(
@@ -377,7 +375,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                 }
                 for path, r in zip(args.maps, records, strict=True)
             ]
-        _print_json(out)
+        print_json(out, allow_nan=False)
         return 0
     where = f"{len(grids)} map files"
     if not args.maps:
@@ -468,14 +466,15 @@ def _cmd_motion(args: argparse.Namespace) -> int:
             plan = plan_path(path, heading=heading, config=config, merge=merge)
             what = "referee's optimal path"
     if args.json:
-        _print_json(
+        print_json(
             {
                 "source": args.source,
                 "path_kind": what,
-                "path": [[int(r), int(c)] for r, c in path],
+                "path": [cell_json(c) for c in path],
                 **extra,
                 **plan.to_json(),
-            }
+            },
+            allow_nan=False,
         )
         return 0
     print(f"{what}: {len(path) - 1} moves from {path[0]} to {path[-1]}")
@@ -550,7 +549,7 @@ def _cmd_actions(args: argparse.Namespace) -> int:
 
     data = action_table_json()
     if args.json:
-        _print_json(data)
+        print_json(data, allow_nan=False)
         return 0
     print("code  name         turn  drive  move direction (h = heading before)   what it does")
     for row in data["actions"]:

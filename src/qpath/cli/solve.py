@@ -142,12 +142,9 @@ class _TrainingProgress:
 
 
 def _training_kwargs(args: argparse.Namespace) -> dict[str, Any]:
-    """The learner options given on the command line (the learner's defaults for the rest)."""
+    """The learner options of the command line (``None``: the learner's default)."""
     names = ("exploration", "alpha", "gamma", "temperature", "epsilon", "init", "max_episodes")
-    kwargs = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
-    if args.time_limit is not None:
-        kwargs["time_limit"] = args.time_limit
-    return kwargs
+    return {name: getattr(args, name) for name in (*names, "time_limit")}
 
 
 def run_solve(args: argparse.Namespace) -> int:
