@@ -30,7 +30,7 @@ import numpy as np
 from qpath.bench import matches_scen, sample_indices
 from qpath.learn import train
 from qpath.maps import load_scenarios, random_map
-from qpath.plan import shortest_path
+from qpath.plan import same_cost, shortest_path
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT.parent / "shared" / "benchmarks" / "movingai"
@@ -80,7 +80,7 @@ def run_map(name: str, sample: int, repeat: int) -> dict:
         dyna_s = time.perf_counter() - t0
         optimal = (
             result.converged
-            and abs(result.cost - ref_cost) <= 1e-9 * max(1.0, ref_cost)
+            and same_cost(result.cost, ref_cost)
             and matches_scen(result.cost, scenario.optimal)
         )
         rows.append(

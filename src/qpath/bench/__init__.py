@@ -34,7 +34,6 @@ from .tasks import (
     default_solver,
     make_tasks,
     matches_scen,
-    same_cost,
     sample_indices,
     scenario_seed,
 )
@@ -63,7 +62,6 @@ __all__ = [
     "run_bench",
     "run_chunk",
     "run_task",
-    "same_cost",
     "sample_indices",
     "scenario_seed",
     "summarize",

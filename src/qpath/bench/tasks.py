@@ -23,7 +23,6 @@ import numpy as np
 from ..errors import InputError
 from ..grid import Cell
 from ..maps import Scenario, load_scenarios, resolve_scen_map
-from ..plan import same_cost
 
 __all__ = [
     "DEFAULT_TIME_LIMIT",
@@ -34,7 +33,6 @@ __all__ = [
     "default_solver",
     "make_tasks",
     "matches_scen",
-    "same_cost",
     "sample_indices",
     "scenario_seed",
 ]

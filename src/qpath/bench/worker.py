@@ -21,9 +21,9 @@ import numpy as np
 
 from ..errors import NoPathError
 from ..grid import MOVE_DELTAS, MOVED, Cell, Grid
-from ..plan import path_cost, shortest_path
+from ..plan import path_cost, same_cost, shortest_path
 from .rows import FLOAT_FIELDS
-from .tasks import REFEREE, Task, matches_scen, same_cost
+from .tasks import REFEREE, Task, matches_scen
 
 if TYPE_CHECKING:
     from ..learn import TrainingResult

@@ -37,8 +37,6 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from ..plan import same_cost
-
 if TYPE_CHECKING:
     from ..grid import Cell, Grid
     from ..learn import TrainingResult, TrainingSnapshot
@@ -253,6 +251,8 @@ def _pack_result(
     grid: Grid, result: TrainingResult, optimal: PathResult
 ) -> tuple[dict[str, Any], dict[str, bytes]]:
     """The JSON result and the ``.npz`` blobs of a finished training."""
+    from ..plan import same_cost
+
     reached = bool(result.reached_goal)
     cost = float(result.cost) if reached and result.cost is not None else None
     if cost is not None and not math.isfinite(cost):
