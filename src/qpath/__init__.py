@@ -20,8 +20,7 @@ import importlib
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
-import gymnasium
-
+from ._envs import register_envs as _register_envs
 from .errors import (
     CellError,
     InputError,
@@ -83,12 +82,6 @@ _LAZY = {
     "train": "qpath.learn.train",
 }
 
-#: The Gymnasium envs, registered by entry point (their modules load on ``gymnasium.make``).
-_ENVS = {
-    "qpath/GridNav-v0": "qpath.env:GridNav",
-    "qpath/RobotNav-v0": "qpath.robot.env:RobotNav",
-}
-
 
 def __getattr__(name: str) -> Any:
     module = _LAZY.get(name)
@@ -106,13 +99,6 @@ def __dir__() -> list[str]:
         if isinstance(value, ModuleType) and value.__name__.startswith("qpath.")
     ]
     return sorted({*__all__, *submodules})
-
-
-def _register_envs() -> None:
-    """Register the envs with Gymnasium by entry point; registering again does nothing."""
-    for env_id, entry_point in _ENVS.items():
-        if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=entry_point)
 
 
 _register_envs()

@@ -52,10 +52,11 @@ def register_envs() -> None:
     """Register ``qpath/GridNav-v0`` with Gymnasium; calling it again does nothing.
 
     ``import qpath`` (and so importing any of its modules) already registers it by entry point,
-    without importing this module.
+    without importing this module; this is the same registration (:mod:`qpath._envs`).
     """
-    if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="qpath.env:GridNav")
+    from ._envs import register_envs as register_all
+
+    register_all()
 
 
 class GridNav(gymnasium.Env):

@@ -38,10 +38,12 @@ ROBOT_ENV_ID = "qpath/RobotNav-v0"
 def register() -> None:
     """Register ``qpath/RobotNav-v0`` with Gymnasium; calling it again does nothing.
 
-    ``import qpath`` already registers it by entry point, without importing this module.
+    ``import qpath`` already registers it by entry point, without importing this module; this
+    is the same registration (:mod:`qpath._envs`).
     """
-    if ROBOT_ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ROBOT_ENV_ID, entry_point="qpath.robot.env:RobotNav")
+    from .._envs import register_envs as register_all
+
+    register_all()
 
 
 def _octile(cell: Cell, goal: Cell) -> float:
