@@ -70,11 +70,6 @@ class QModel(NamedTuple):
 
 # --- geometry ------------------------------------------------------------------------------------
 @nb.njit(cache=True, inline="always")
-def is_diagonal(a):
-    return DELTA_ROW[a] != 0 and DELTA_COL[a] != 0
-
-
-@nb.njit(cache=True, inline="always")
 def free_target(s, a, width, height):
     """Where move ``a`` from ``s`` lands in free space, ``-1`` if it leaves the map."""
     row = s // width

@@ -106,8 +106,6 @@ def _count(value: Any, name: str) -> int:
 def _schedule(value: Any, name: str, default: Schedule, upper: float | None) -> dict[str, float]:
     try:
         return Schedule.parse(value, name, default, upper=upper).to_json()
-    except SettingError:
-        raise
     except InputError as exc:
         raise SettingError(name, str(exc)) from None
 

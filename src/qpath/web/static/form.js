@@ -14,7 +14,7 @@ export function currentLearner() {
   return (state.info && state.info.learners.find((l) => l.name === $("learner").value)) || null;
 }
 
-export function updateForm() {
+function updateForm() {
   const learner = currentLearner();
   const takesQ = !learner || learner.q_settings;
   document.querySelectorAll(".q-only").forEach((el) => {
