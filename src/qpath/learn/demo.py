@@ -49,6 +49,7 @@ import numpy as np
 from ..errors import CellError, InputError
 from ..grid import MOVE_DELTAS, MOVED, Cell, CellLike, Grid, Metric, move_costs, parse_cell
 from . import model, qlearning
+from .settings import SettingError
 from .world import World
 
 __all__ = [
@@ -661,25 +662,26 @@ def replay_boost(init: str, transitions: np.ndarray) -> float:
     return 1.0 + min(TIE_BREAK, TIE_BREAK_TOTAL / len(transitions))
 
 
-def prepare_q_learner(world: World, demos: Sequence[Demonstration], q: np.ndarray,
-                      wstamp: np.ndarray, learned: model.QModel, settings: dict,
+def prepare_q_learner(world: World, demos: Sequence[Demonstration], replays: qlearning.Replays,
+                      q: np.ndarray, wstamp: np.ndarray, learned: model.QModel, settings: dict,
                       task: qlearning.QTask, cert: int,
                       scratch: qlearning.QScratch) -> tuple[dict, bool]:  # fmt: skip
-    """Seed (and, for ``zero`` / ``random``, shape) a Q learner with ``demos``, in place.
+    """Seed (and, for ``zero`` / ``random``, shape) a Q learner with ``demos``, in place;
+    ``replays`` holds their transitions as :func:`stacked_transitions` gives them.
 
     Returns ``(stats, certified)``: ``certified`` is the learner's own stop certificate
     (:func:`qpath.learn.qlearning.certified`), checked on the seeded table and model before the
     first episode.
     """
     height, width = world.shape
-    transitions, bounds = stacked_transitions(demos)
+    transitions = replays.transitions
     seed_model(transitions, width, height, learned, bool(world.corner_cutting))
     shaping = settings["demo_shaping"]
     if shaping:  # shaping in its initialisation form (Wiewiora 2003): the table stays unshaped
         q += demo_potential(world, demos, settings["gamma"], shaping)[:, None]
         q += demo_advice(world.cells, transitions, ADVICE_SHARE * shaping)
     passes = qlearning.replay_transitions(
-        q, wstamp, qlearning.Replays(transitions, bounds, MAX_REPLAY_PASSES), task.goal,
+        q, wstamp, replays, task.goal,
         task.disc, task.goal_reward, settings["alpha"], replay_boost(settings["init"], transitions),
     )  # fmt: skip
     certified = bool(qlearning.certified(q, task, learned, cert, scratch.seen, scratch.stamp))
@@ -693,21 +695,27 @@ def resolve_demo_settings(
     """Add ``demos`` (how many) and ``demo_shaping`` (the potential's scale) to ``settings``."""
     if shaping is not None:
         if isinstance(shaping, bool) or not isinstance(shaping, (int, float, np.number)):
-            raise InputError(f"demo_shaping must be a number in [0, 1], got {shaping!r}")
+            raise SettingError(
+                "demo_shaping", f"demo_shaping must be a number in [0, 1], got {shaping!r}"
+            )
         shaping = float(shaping)
         if not 0.0 <= shaping <= 1.0:
-            raise InputError(f"demo_shaping must be in [0, 1], got {shaping!r}")
+            raise SettingError("demo_shaping", f"demo_shaping must be in [0, 1], got {shaping!r}")
         if not demos:
-            raise InputError("demo_shaping applies only with demonstrations (demos=[...])")
+            raise SettingError(
+                "demo_shaping", "demo_shaping applies only with demonstrations (demos=[...])"
+            )
         if shaping > 0 and kind == "dyna":
-            raise InputError(
+            raise SettingError(
+                "demo_shaping",
                 "demo_shaping does not apply to learner 'dyna' (it plans with undiscounted "
-                "costs on its learned model; no reward to shape)"
+                "costs on its learned model; no reward to shape)",
             )
         if shaping > 0 and settings.get("init") == "heuristic":
-            raise InputError(
+            raise SettingError(
+                "demo_shaping",
                 "demo_shaping does not apply to init='heuristic': its table must stay an upper "
-                "bound of Q* for the stop rule, and a demonstration only gives lower bounds"
+                "bound of Q* for the stop rule, and a demonstration only gives lower bounds",
             )
     elif demos and kind == "q" and settings.get("init") != "heuristic":
         shaping = DEFAULT_SHAPING

@@ -461,7 +461,7 @@ def _run_q(
     t0 = time.perf_counter()
     if demos:  # seed (and shape) with the demonstrations; their own certificate may hold now
         demo_stats, certified = demo.prepare_q_learner(
-            world, demos, q, wstamp, learned, settings, task, cert, scratch
+            world, demos, replays, q, wstamp, learned, settings, task, cert, scratch
         )
         stats.update(demo_stats)
         if certified:
