@@ -17,7 +17,7 @@ from qpath.dynamic.referee import earliest_arrival
 from qpath.dynamic.scenario import DynamicScenario, PathObstacle, Walker
 from qpath.dynamic.world import learn_arrival, space_time_grid, space_time_world, tick_cost
 from qpath.errors import InputError, NoPathError
-from qpath.grid import Grid
+from qpath.grid import HIT_OBSTACLE, HIT_WALL, Grid
 from qpath.learn.model import H_SCALE
 from qpath.learn.tabular import check_optimistic, exact_cost, spacetime, train_tabular
 from qpath.learn.tabular.spacetime import materialise
@@ -114,6 +114,22 @@ def test_collisions_counts_shared_cells_and_swaps():
     scenario = DynamicScenario(Grid.from_rows(["S..G", "...."]), (swap,))
     assert collisions(scenario, [(0, 0), (0, 1)]) == 1  # a swap
     assert collisions(scenario, [(0, 0), (1, 1), (1, 2), (0, 3)]) == 0
+
+
+@pytest.mark.parametrize("made", [False, True], ids=["dense", "made-on-first-touch"])
+def test_space_time_world_tells_a_collision_from_a_static_bump(made):
+    # an obstacle waits in (0, 2); (1, 1) is a static block
+    ob = PathObstacle(cells=((0, 2),), end="stop")
+    scenario = DynamicScenario(Grid.from_rows(["S..G", ".#.."]), (ob,), 6)
+    world = space_time_world(scenario, 6)
+    if made:
+        world = materialise(space_time_grid(scenario, 6))
+    east, south, north = 2, 4, 0  # the move order N, NE, E, SE, S, SW, W, NW
+    at = scenario.grid.node((0, 1))  # tick 0
+    assert world.outcome[at, east] == spacetime.COLLISION
+    assert world.outcome[at, south] == HIT_OBSTACLE
+    assert world.outcome[at, north] == HIT_WALL
+    assert world.next_state[at, east] == world.next_state[at, south] == world.states - 1
 
 
 @settings(max_examples=30, deadline=None)

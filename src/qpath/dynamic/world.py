@@ -7,9 +7,11 @@ map's size, the start, the goal and the horizon, never the blocked cells nor the
 learns from the transitions it tries.
 
 * True dynamics: a legal move (or a wait) into a cell no obstacle holds at the next tick, and no
-  swap with an obstacle, goes to ``(cell', tick + 1)``. A collision (shared cell or swap) and a
-  move into a static block or off the map are hits: they go to the crashed sink (no actions, not
-  terminal: the episode ends there), at the cost of the move, so a hit is never a shortcut.
+  swap with an obstacle, goes to ``(cell', tick + 1)``. A collision (shared cell or swap, outcome
+  :data:`~qpath.learn.tabular.spacetime.COLLISION`) and a move into a static block or off the map
+  (the static map's outcome codes, as on static maps) are hits: they go to the crashed sink (no
+  actions, not terminal: the episode ends there), at the cost of the move, so a hit is never a
+  shortcut.
 * Cost: ``1 + eps * octile(move)`` per tick (a wait costs 1), ``eps = 1 / (4 * (horizon + 1))``,
   so the cheapest path is the earliest arrival and, among those, the least octile cost (the
   referee's order: the octile part of any path stays below 1).
@@ -41,7 +43,7 @@ import numpy as np
 from ..errors import InputError, NoPathError
 from ..grid import HIT_OBSTACLE, MOVE_DELTAS, MOVED, Cell, Grid, distance_field, move_costs
 from ..learn.tabular import TabularResult, TabularWorld, train_tabular
-from ..learn.tabular.spacetime import SpaceTimeWorld
+from ..learn.tabular.spacetime import COLLISION, SpaceTimeWorld
 from .referee import occupancy
 from .scenario import DynamicScenario
 
@@ -104,7 +106,7 @@ def space_time_world(scenario: DynamicScenario, horizon: int) -> TabularWorld:
     nxt_cell = np.broadcast_to(geometric, (horizon, cells, ACTIONS))
     crash = ~legal[None] | occupied[later][:, geometric] | swap[:-1]
     next_state = np.where(crash, sink, later[:, None, None] * cells + nxt_cell)
-    outcome = np.where(legal[None], np.where(crash, HIT_OBSTACLE, MOVED), static_out[None]).astype(
+    outcome = np.where(legal[None], np.where(crash, COLLISION, MOVED), static_out[None]).astype(
         np.int8
     )
     step_cost = 1.0 + eps * _OCTILE
@@ -113,7 +115,7 @@ def space_time_world(scenario: DynamicScenario, horizon: int) -> TabularWorld:
     model_next[: horizon * cells] = (later[:, None, None] * cells + nxt_cell).reshape(-1, ACTIONS)
     true_next = np.full((states, ACTIONS), sink, dtype=np.int64)
     true_next[: horizon * cells] = next_state.reshape(-1, ACTIONS)
-    true_outcome = np.full((states, ACTIONS), HIT_OBSTACLE, dtype=np.int8)
+    true_outcome = np.full((states, ACTIONS), COLLISION, dtype=np.int8)
     true_outcome[: horizon * cells] = outcome.reshape(-1, ACTIONS)
     degree = np.full(states, ACTIONS, dtype=np.int64)
     degree[horizon * cells :] = 0

@@ -9,7 +9,7 @@ crashed sink ``cells * (horizon + 1)``) and its dynamics and optimistic model ar
 
 * true: a legal move (or wait) into a cell not forbidden at the next tick, and not the reverse
   of a forbidden move (a swap), goes to ``(cell', tick + 1)``; anything else is a hit into the
-  sink (illegal moves keep their static outcome code, the others :data:`~qpath.grid.HIT_OBSTACLE`);
+  sink (illegal moves keep their static outcome code, collisions are :data:`COLLISION`);
 * assumed: every move goes to its geometric neighbour at the next tick (off the map: the same
   cell) at its true cost; the heuristic ``cell_heuristic[node]`` must be consistent on that
   model and zero at the goal (e.g. Chebyshev ticks plus ``eps`` times octile).
@@ -35,7 +35,7 @@ import numpy as np
 from numba.extending import overload
 
 from ...errors import InputError
-from ...grid import HIT_OBSTACLE, MOVED
+from ...grid import MOVED
 from ..model import H_SCALE
 from .search import (
     T_TOUCHED,
@@ -50,7 +50,12 @@ from .search import (
 )
 from .world import TabularWorld
 
-__all__ = ["SpaceTimeWorld"]
+__all__ = ["COLLISION", "SpaceTimeWorld"]
+
+#: The outcome code of a collision with a moving obstacle (a shared cell or a swap): a hit like
+#: the static map's (:data:`~qpath.grid.HIT_WALL`, :data:`~qpath.grid.HIT_OBSTACLE`), told apart
+#: from them because it holds at its tick only.
+COLLISION = 3
 
 #: Slots the index starts with (doubled, learning again from scratch, while it fills up). Small:
 #: on the small maps a run touches a few thousand states, and its set-up (allocating and
@@ -292,14 +297,14 @@ def _take_space_time(dynamics, index, slot, action):
         target = dynamics.geometric[node, action]
         ticks = dynamics.key_ticks
         if _has(dynamics.occupied, target * ticks + tick + 1):
-            return sink, c, np.int8(HIT_OBSTACLE)
+            return sink, c, np.int8(COLLISION)
         # a swap: something moves from target to node, so it is at target now
         if (
             target != node
             and _has(dynamics.occupied, target * ticks + tick)
             and _contains(dynamics.forbidden_moves, (target * cells + node) * ticks + tick)
         ):
-            return sink, c, np.int8(HIT_OBSTACLE)
+            return sink, c, np.int8(COLLISION)
         return (tick + 1) * cells + target, c, np.int8(MOVED)
 
     return impl
@@ -351,7 +356,7 @@ def materialise(world: SpaceTimeWorld) -> TabularWorld:
     n, a = world.states, world.actions
     index, dynamics = tables(world, n)
     next_state = np.full((n, a), n - 1, dtype=np.int64)
-    outcome = np.full((n, a), HIT_OBSTACLE, dtype=np.int8)
+    outcome = np.full((n, a), COLLISION, dtype=np.int8)
     model_next = np.full((n, a), n - 1, dtype=np.int64)
     cost = np.tile(world.step_cost, (n, 1))
     degree = np.zeros(n, dtype=np.int64)
