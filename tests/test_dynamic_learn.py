@@ -166,14 +166,38 @@ def test_dyna_on_the_made_on_first_touch_world_matches_the_dense_one(name, count
     assert sparse.result.stats["tried"] <= int(sparse.result.queried.sum())
 
 
-def test_a_full_index_grows_and_learning_ends_the_same(monkeypatch):
-    grid = read_map(movingai_file("arena.map"))
-    scenario = generate_scenario(grid, obstacles=10, speed=1.0, seed=3)
+def test_a_full_index_grows_keeping_what_was_learned_and_learning_ends_the_same(monkeypatch):
+    grid = read_map(movingai_file("lak104d.map"))
+    scenario = generate_scenario(grid, obstacles=50, speed=1.0, seed=0)
     roomy = learn_arrival(scenario, dense=False)
-    monkeypatch.setattr(spacetime, "FIRST_CAPACITY", 8)
+    monkeypatch.setattr(spacetime, "FIRST_CAPACITY", 64)
     cramped = learn_arrival(scenario, dense=False)
     assert cramped.path == roomy.path and cramped.result.converged
-    assert cramped.result.stats["restarts"] > 0 == roomy.result.stats["restarts"]
+    restarts = cramped.result.stats["restarts"]
+    assert restarts > 0 == roomy.result.stats["restarts"]
+    # nothing learned is lost: at most the episodes the index filled up in are added (learning
+    # again from scratch after each growth took 24 episodes here, against 14)
+    assert cramped.episodes <= roomy.episodes + restarts
+    assert len(cramped.result.episode_returns) == cramped.result.episodes  # every attempt's
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_bump_into_the_static_map_is_learned_at_every_tick(seed):
+    grid = random_map(40, 40, density=0.25, seed=seed)
+    world = space_time_grid(generate_scenario(grid, obstacles=20, seed=seed), 160)
+    result = train_tabular(world, learner="dyna")
+    slot, action = np.nonzero(result.queried)
+    node = result.stats["ids"][slot] % world.cells
+    static = ~world.legal[node, action]
+    assert static.sum() > 50
+    bumps = node[static] * world.actions + action[static]
+    assert len(np.unique(bumps)) == len(bumps)  # no move bumped into the map at two ticks
+    # an orthogonal bump proves its target blocked: no other move into it is tried afterwards
+    orthogonal = static & (action % 2 == 0) & (action < 8)
+    target = world.geometric[node, action]
+    into = orthogonal & (target != node)
+    assert len(np.unique(target[into])) == into.sum()
+    assert result.converged
 
 
 def test_q_learners_on_a_made_on_first_touch_world_say_how_big_dense_tables_would_be():

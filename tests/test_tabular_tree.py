@@ -17,7 +17,15 @@ from qpath.dynamic.world import space_time_grid, tick_cost
 from qpath.errors import InputError, NoPathError
 from qpath.grid import MOVED
 from qpath.learn.tabular import spacetime
-from qpath.learn.tabular.search import Belief, Search, Tree, model_astar, take, tree_astar
+from qpath.learn.tabular.search import (
+    Belief,
+    Search,
+    Tree,
+    model_astar,
+    observe,
+    take,
+    tree_astar,
+)
 from qpath.plan import same_cost
 
 from .test_dynamic_learn import SCENARIOS, random_scenario
@@ -25,7 +33,8 @@ from .test_dynamic_learn import SCENARIOS, random_scenario
 
 @nb.njit
 def _try(dynamics, index, belief, slot, action):
-    """Take ``action`` through the gate and write it into the model as dyna does; returns
+    """Take ``action`` through the gate and write it into the model as dyna does (with what it
+    proves at every tick); returns
     ``(next slot, whether it moved)``."""
     s2, c, out = take(dynamics, index, slot, action)
     if not belief.tried[slot, action]:
@@ -33,6 +42,7 @@ def _try(dynamics, index, belief, slot, action):
         belief.next_state[slot, action] = s2
         belief.cost[slot, action] = c
         belief.outcome[slot, action] = out
+        observe(index, slot, action, out)
     return spacetime.slot_of(index, s2), out == MOVED
 
 
@@ -63,7 +73,8 @@ def test_mended_search_costs_what_a_fresh_astar_does_after_every_learned_hit(
     seed, side, density, count, horizon, every_move, room
 ):
     # every_move: the whole plan is tried each round (several hits at once), not only its
-    # moves up to the first hit as dyna's robot does; room 2: rows too short for the
+    # moves up to the first hit as dyna's robot does (from the free cells: what a bump proves
+    # holds for a robot that stands there); room 2: rows too short for the
     # predecessors, so the tree is often given up on and searched afresh
     scenario = random_scenario(seed, side, density, count, horizon)
     world = space_time_grid(scenario, horizon)
@@ -87,15 +98,17 @@ def test_mended_search_costs_what_a_fresh_astar_does_after_every_learned_hit(
         if belief.tried[states[:-1], actions].all():
             break  # proved: the plan runs over tried moves only
         for s, a in zip(states[:-1], actions, strict=True):
+            if not world.legal[index.ids[s] % world.cells, 8]:
+                continue  # (every_move: a blocked cell, where no robot stands)
             _, moved = _try(dynamics, index, belief, s, a)
             if not moved and not every_move:
                 break
-    # the predecessors the tree recorded are the model's
+    # the predecessors the tree recorded are the model's (or known since: tried or inferred)
     tree = index.tree
     for t in range(int(tree.meta[3])):
         for code in tree.preds[t, : tree.pred_count[t]]:
             p, a = divmod(int(code), 16)
-            assert belief.tried[p, a] or index.ids[t] == belief.next_state[p, a]
+            assert belief.outcome[p, a] >= 0 or index.ids[t] == belief.next_state[p, a]
     try:
         referee = earliest_arrival(dataclasses.replace(scenario, horizon=horizon))
     except NoPathError:

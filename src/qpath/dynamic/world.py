@@ -183,6 +183,7 @@ def space_time_grid(scenario: DynamicScenario, horizon: int) -> SpaceTimeWorld:
         forbidden_cells=occ.cells,
         forbidden_moves=occ.moves,
         key_ticks=occ.ticks,
+        width=grid.width,
     )
 
 

@@ -25,7 +25,8 @@ through the index (:func:`~.search.slot_of`: the dense worlds' identity, or the 
 world the plan from the start after an episode is not searched afresh: the last search's tree
 is mended where the episode's hit removed a move and A* goes on from there
 (:func:`~.search.tree_astar`); there every episode ends at its first hit (in the crashed
-sink), so the model changed only on the last plan.
+sink), and what the model lost with it (the hit, and at every tick what a bump into the
+static map proves, :func:`~.search.observe`) is told to the tree.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ import numpy as np
 
 from ...grid import MOVED
 from ..model import CONVERGED, OUT_OF_STEPS, PAUSED, RUNNING, UNREACHABLE
-from .search import model_astar, slot_of, start_search, take
+from .search import model_astar, observe, slot_of, start_search, take
 
 __all__: list[str] = []
 
@@ -309,6 +310,7 @@ def dyna_chunk(dynamics, start, terminal, degree, belief, h, rest, search, plan_
                 b_next[robot, a] = s2
                 b_cost[robot, a] = c
                 b_out[robot, a] = out
+                observe(index, robot, a, out)
             steps += 1
             length += 1
             cost_walked += c

@@ -5,7 +5,8 @@ optimistic assumption); an entry is overwritten by what the move did when it is 
 (``tried[s, a]``). The searches (:func:`model_astar`, :func:`model_values`) use the successful
 and the untried moves, not the hits: hits are not shortcuts, so the optimum needs none, and by
 the optimistic condition (:mod:`qpath.learn.tabular`) the model's costs are lower bounds of the
-true optimum.
+true optimum. A hit may also be known without being tried, inferred from another one
+(:func:`observe`): its outcome is written, ``tried`` stays false.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ class TabularDynamics(NamedTuple):
 
 class Belief(NamedTuple):
     """The learned model: ``tried[s, a]``, ``next_state[s, a]``, ``cost[s, a]``, ``outcome[s, a]``
-    (the outcome code once tried, else ``-1``)."""
+    (the outcome code once tried or inferred, else ``-1``)."""
 
     tried: np.ndarray
     next_state: np.ndarray
@@ -101,6 +102,13 @@ def start_search(start, terminal, degree, belief, h, rest, search, plan_state, p
     raise NotImplementedError
 
 
+def observe(index, slot, action, outcome):
+    """What the learner infers from the move it has just tried for the first time (written into
+    the index's model): nothing on dense worlds; on space-time worlds, a bump into the static
+    map holds at every tick (:mod:`.spacetime`). Numba-only (overloaded per index type)."""
+    raise NotImplementedError
+
+
 def take(dynamics, index, slot, action):
     """The gate for the state in ``slot``: ``(next state, cost, outcome)``, the next state a
     state number (not a slot). Numba-only (overloaded per dynamics type)."""
@@ -122,6 +130,13 @@ def _slot_of_dense(index, state):
 def _state_of_dense(index, slot):
     if _is(index, DenseIndex):
         return lambda index, slot: slot
+    return None
+
+
+@overload(observe, inline="always")
+def _observe_dense(index, slot, action, outcome):
+    if _is(index, DenseIndex):
+        return lambda index, slot, action, outcome: None
     return None
 
 
@@ -207,7 +222,6 @@ def model_astar(source, terminal, degree, belief, h, rest, search, plan_state, p
         pos[s] = -1
     next_state = belief.next_state
     cost = belief.cost
-    tried = belief.tried
     outcome = belief.outcome
     g[source] = 0.0
     parent[source] = -1
@@ -239,7 +253,7 @@ def model_astar(source, terminal, degree, belief, h, rest, search, plan_state, p
         if terminal[u]:
             continue
         for a in range(degree[u]):
-            if tried[u, a] and outcome[u, a] != MOVED:
+            if outcome[u, a] > MOVED:  # a hit (tried or inferred)
                 continue
             t = slot_of(index, next_state[u, a])
             if t < 0:  # the index is full
@@ -285,9 +299,10 @@ class Tree(NamedTuple):
     ``affected`` list; what the expansions saw: ``child[s, a]`` (the slot move ``a`` of ``s``
     led to, ``-1`` before ``s`` was expanded) and ``preds[s, :pred_count[s]]`` (the expanded
     states with a move to ``s``, as ``slot * 16 + action``); then ``ends`` (the expanded
-    terminal states), the last plan (``last_state``, ``last_action``) and ``meta`` (the
-    ``T_*`` slots). A slot's row is made when the search first sees the slot, so the arrays
-    start uninitialised (no memory page is touched before it is used)."""
+    terminal states), ``lost`` (the states whose tree move the model lost since the last
+    search, :func:`lose`) and ``meta`` (the ``T_*`` slots). A slot's row is made when the
+    search first sees the slot, so the arrays start uninitialised (no memory page is touched
+    before it is used)."""
 
     g: np.ndarray
     h: np.ndarray
@@ -306,8 +321,7 @@ class Tree(NamedTuple):
     preds: np.ndarray
     pred_count: np.ndarray
     ends: np.ndarray
-    last_state: np.ndarray
-    last_action: np.ndarray
+    lost: np.ndarray
     meta: np.ndarray
 
     @classmethod
@@ -329,15 +343,15 @@ class Tree(NamedTuple):
             np.empty(slots), ints(), ints(), np.zeros(1, dtype=np.int64), ints(), ints(),
             np.empty((slots, actions), dtype=np.int32),
             np.empty((slots, room), dtype=np.int32), np.empty(slots, dtype=np.int32),
-            ints(), ints(slots + 1), ints(), np.zeros(T_META, dtype=np.int64),
+            ints(), ints(), np.zeros(T_META, dtype=np.int64),
         )  # fmt: skip
 
 
 #: Slots of :class:`Tree`'s ``meta``: the open list's size (first: the heap helpers' size
-#: slot), how many ``ends``, the last plan's moves, how many rows are made (slots ``0 .. SEEN -
+#: slot), how many ``ends``, how many ``lost``, how many rows are made (slots ``0 .. SEEN -
 #: 1``), the repair's stamp, whether the tree holds a search, and the states the last call
 #: expanded or repaired.
-T_OPEN, T_ENDS, T_LAST, T_SEEN, T_STAMP, T_READY, T_TOUCHED = range(7)
+T_OPEN, T_ENDS, T_LOST, T_SEEN, T_STAMP, T_READY, T_TOUCHED = range(7)
 T_META = 7
 
 
@@ -362,8 +376,24 @@ def _see(tree, index, slot):
 
 @nb.njit(cache=True, inline="always")
 def _in_model(belief, s, a):
-    """Whether move ``a`` of ``s`` is in the searches' graph (untried, or tried and moved)."""
-    return not belief.tried[s, a] or belief.outcome[s, a] == MOVED
+    """Whether move ``a`` of ``s`` is in the searches' graph (untried, or tried and moved; not a
+    hit, tried or inferred)."""
+    return belief.outcome[s, a] <= MOVED
+
+
+@nb.njit(cache=True, inline="always")
+def lose(tree, s, a):
+    """Tell the tree that the model has lost move ``a`` of ``s`` (a hit learned or inferred): if
+    the move is a tree edge, its child is listed for the next :func:`tree_astar`'s repair. Every
+    move that leaves the model must be told (each leaves it once, so ``lost`` never holds a
+    state twice: a state has one tree parent)."""
+    meta = tree.meta
+    if meta[T_READY] == 0 or s >= meta[T_SEEN]:
+        return
+    v = tree.child[s, a]
+    if v >= 0 and tree.parent[v] == s and tree.parent_action[v] == a:
+        tree.lost[meta[T_LOST]] = v
+        meta[T_LOST] += 1
 
 
 @nb.njit(cache=True, inline="always")
@@ -393,11 +423,11 @@ def _best_offer(belief, tree, s):
 
 @nb.njit(cache=True)
 def _repair(terminal, degree, belief, tree):
-    """Mend the tree after the moves of the last plan that turned out to be hits (they left the
-    model; nothing else changed: the robot tried no other move, and a successful move is what
-    the model assumed). Returns how many states it looked at.
+    """Mend the tree after the model lost moves (hits, learned or inferred, each told through
+    :func:`lose`; nothing else changed: a successful move is what the model assumed). Returns
+    how many states it looked at.
 
-    The states whose value may rise are the subtrees below such moves. Walked in order of
+    The states whose value may rise are the subtrees below the lost tree moves. Walked in order of
     ``g`` (a parent before its children; costs are positive), each keeps its value when an
     expanded predecessor outside the affected set offers the same ``g`` (it is re-hung there,
     its subtree untouched); else it joins the affected set. Each affected state is then taken
@@ -421,12 +451,10 @@ def _repair(terminal, degree, belief, tree):
     meta[T_STAMP] = stamp
     work_size = tree.work_size
     work_size[0] = 0
-    for i in range(meta[T_LAST]):
-        u = tree.last_state[i]
-        a = tree.last_action[i]
-        v = tree.last_state[i + 1]
-        if not _in_model(belief, u, a) and parent[v] == u and parent_action[v] == a:
-            heap_set(tree.work, tree.work_pos, g, g, work_size, v, g[v], g[v])
+    for i in range(meta[T_LOST]):
+        v = tree.lost[i]
+        heap_set(tree.work, tree.work_pos, g, g, work_size, v, g[v], g[v])
+    meta[T_LOST] = 0
     looked = 0
     count = 0
     while work_size[0] > 0:
@@ -478,10 +506,10 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
     full), but going on with the last call's search instead of starting afresh: Lifelong
     Planning A*'s idea (Koenig, Likhachev and Furcy 2004) for a model that only loses moves.
 
-    Between two calls the model may change only where the last plan ran (the robot followed
-    it until a move hit; a hit leaves the model, a success is what the model assumed): the
-    tree is mended (:func:`_repair`), then A* goes on from its open list until the best
-    terminal found costs no more than the smallest key left. The heuristic is the world's own
+    Between two calls the model may only lose moves (a hit leaves the model, a success is
+    what the model assumed), each told through :func:`lose`: the tree is mended
+    (:func:`_repair`), then A* goes on from its open list until the best terminal found costs
+    no more than the smallest key left. The heuristic is the world's own
     (:func:`base_heuristic`, consistent on the model; not sharpened), so an expanded state
     keeps its exact value for every later model unless it lies below a lost move.
 
@@ -517,6 +545,7 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
                 child[s, a] = -1
         meta[T_OPEN] = 0
         meta[T_ENDS] = 0
+        meta[T_LOST] = 0
         _see(tree, index, start)
         g[start] = 0.0
         parent[start] = -1
@@ -595,16 +624,9 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
                 heap_set(heap, pos, key1, key2, meta, t, cand + h[t], -cand)
     meta[T_ENDS] = ends
     meta[T_TOUCHED] = touched
-    meta[T_LAST] = 0
     if found < 0:
         return np.inf, -1
-    moves = trace(parent, parent_action, start, found, plan_state, plan_action)
-    for i in range(moves):  # kept for the next call's repair
-        tree.last_state[i] = plan_state[i]
-        tree.last_action[i] = plan_action[i]
-    tree.last_state[moves] = found
-    meta[T_LAST] = moves
-    return best, moves
+    return best, trace(parent, parent_action, start, found, plan_state, plan_action)
 
 
 @overload(start_search)
@@ -629,7 +651,7 @@ def model_values(terminal, degree, belief):
     n = terminal.shape[0]
     next_state = belief.next_state
     cost = belief.cost
-    hit = belief.tried & (belief.outcome != MOVED)
+    hit = belief.outcome > MOVED
     indeg = np.zeros(n + 1, dtype=np.int64)
     for s in range(n):
         for a in range(degree[s]):

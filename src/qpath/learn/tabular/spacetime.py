@@ -14,6 +14,15 @@ crashed sink ``cells * (horizon + 1)``) and its dynamics and optimistic model ar
   cell) at its true cost; the heuristic ``cell_heuristic[node]`` must be consistent on that
   model and zero at the goal (e.g. Chebyshev ticks plus ``eps`` times octile).
 
+The learner knows the grid's rules (its size, the moves, no corner cutting), as every grid
+learner does (:mod:`qpath.learn.model`), and that a bump into the static map (a static
+outcome code, not :data:`COLLISION`) does not depend on the tick: it applies what the bump
+proves at every tick (:func:`~.search.observe`). The move itself fails at every tick, and so
+does, once the observe rule of :func:`~qpath.learn.model.observe_cells` proves the target
+cell blocked, every move into that cell or past its corner. The searches then never plan
+through that cell again, at any tick, where the world made of (cell, tick) states alone
+would need a bump at each tick to learn it.
+
 The ``dyna`` kernel (:mod:`.dyna`, the same as on dense worlds) runs on an open-addressing
 hash index (:class:`SpaceTimeIndex`): the learner's tables hold one row a state the searches
 or the robot touched, made from the assumption when first touched; the true dynamics are
@@ -21,7 +30,7 @@ computed by the gate (:func:`~.search.take`) from the compact arrays, which the 
 tables never hold, and each query is recorded. The index also holds the tree of the searches
 from the start (:func:`~.search.tree_astar`, mended after each hit rather than searched
 again). :func:`~.train.train_tabular` runs it on such a
-world, growing the index (and learning again) when it fills up.
+world, growing the index (:func:`grow`, what was learned kept) when it fills up.
 """
 
 from __future__ import annotations
@@ -35,13 +44,16 @@ import numpy as np
 from numba.extending import overload
 
 from ...errors import InputError
-from ...grid import MOVED
-from ..model import H_SCALE
+from ...grid import HIT_OBSTACLE, MOVED
+from ..model import BLOCKED, H_SCALE, free_target, observe_cells, untried_fails
+from ..world import DELTA_COL, DELTA_ROW
 from .search import (
     T_TOUCHED,
     Tree,
     _is,
     base_heuristic,
+    lose,
+    observe,
     slot_of,
     start_search,
     state_of,
@@ -57,14 +69,13 @@ __all__ = ["COLLISION", "SpaceTimeWorld"]
 #: from them because it holds at its tick only.
 COLLISION = 3
 
-#: Slots the index starts with (doubled, learning again from scratch, while it fills up). Small:
-#: on the small maps a run touches a few thousand states, and its set-up (allocating and
-#: zeroing the tables) costs more than the learning at 65 536 slots; on a 512x512 map the index
-#: fills up within the first searches, so the restarts cost little.
+#: Slots the index starts with (doubled while it fills up, keeping what was learned:
+#: :func:`grow`). Small: on the small maps a run touches a few thousand states, and its set-up
+#: (allocating and zeroing the tables) costs more than the learning at 65 536 slots.
 FIRST_CAPACITY = 1 << 12
 #: Bytes a slot of the index costs with the learner's tables and the search's tree (for the
 #: error on a too-small memory budget).
-BYTES_PER_SLOT = 560
+BYTES_PER_SLOT = 576
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,7 +86,9 @@ class SpaceTimeWorld:
     legal on the static map and its outcome code; ``step_cost[a]`` (> 0); ``cell_heuristic``
     (by node, consistent on the assumption, zero at ``goal``); ``forbidden_cells`` (sorted keys
     ``node * key_ticks + t``) and ``forbidden_moves`` (sorted keys ``(a * cells + b) *
-    key_ticks + t``: something moves from ``a`` to ``b`` between ``t`` and ``t + 1``)."""
+    key_ticks + t``: something moves from ``a`` to ``b`` between ``t`` and ``t + 1``);
+    ``width``: the grid's (nodes ``row * width + col``; actions 0-7 are the moves of
+    :data:`~qpath.grid.MOVE_DELTAS`, 8 the wait)."""
 
     start: int
     goal: int
@@ -88,6 +101,7 @@ class SpaceTimeWorld:
     forbidden_cells: np.ndarray
     forbidden_moves: np.ndarray
     key_ticks: int
+    width: int
     kind: str = "space-time"
 
     @property
@@ -125,6 +139,8 @@ class SpaceTimeWorld:
             raise InputError("world.cell_heuristic must be a float64 array by node")
         if not (0 <= self.start < cells and 0 <= self.goal < cells and self.horizon >= 0):
             raise InputError("world.start, world.goal must be nodes and world.horizon >= 0")
+        if self.actions != 9 or self.width < 1 or cells % self.width:
+            raise InputError("world.width must divide the cells, and a node has 9 actions")
         if self.key_ticks < self.horizon + 1:
             raise InputError("world.key_ticks must be at least horizon + 1")
         keys = self.forbidden_cells
@@ -136,8 +152,11 @@ class SpaceTimeIndex(NamedTuple):
     """The learner's side of a :class:`SpaceTimeWorld`: the open-addressing hash (``keys``:
     state or ``-1``, ``slots``), ``ids[slot]`` (the state of a slot), ``meta`` (slots used,
     the hash's bit count), the learner's rows to make on first touch (``terminal``,
-    ``degree``, ``h`` and the belief), the assumption they are made from (geometry only) and
-    the searches' :class:`~.search.Tree` (:func:`~.search.tree_astar`)."""
+    ``degree``, ``h`` and the belief), the assumption they are made from (geometry only), the
+    searches' :class:`~.search.Tree` (:func:`~.search.tree_astar`), and what the learner
+    knows of the static map: ``known[node]`` (:data:`~qpath.learn.model.UNKNOWN` / ``FREE`` /
+    ``BLOCKED``), ``static_hit[node, a]`` (the move fails at every tick) and the slots of each
+    node (``node_head[node]``, then ``node_next[slot]``; ``-1`` ends)."""
 
     keys: np.ndarray
     slots: np.ndarray
@@ -157,6 +176,11 @@ class SpaceTimeIndex(NamedTuple):
     cells: int
     horizon: int
     tree: Tree
+    known: np.ndarray
+    static_hit: np.ndarray
+    node_head: np.ndarray
+    node_next: np.ndarray
+    width: int
 
 
 class SpaceTimeDynamics(NamedTuple):
@@ -212,12 +236,16 @@ def _slot_of_space_time(index, state):
         index.terminal[slot] = goal
         index.degree[slot] = index.geometric.shape[1] if live else 0
         index.h[slot] = 0.0 if goal or state == sink else index.cell_h[node] * H_SCALE
+        if state != sink:
+            index.node_next[slot] = index.node_head[node]
+            index.node_head[node] = slot
         for a in range(index.geometric.shape[1]):
+            blocked = live and index.static_hit[node, a]  # (known to fail at every tick)
             index.tried[slot, a] = False
-            index.outcome[slot, a] = -1
+            index.outcome[slot, a] = HIT_OBSTACLE if blocked else -1
             index.cost[slot, a] = index.step_cost[a]
             index.next_state[slot, a] = (
-                (tick + 1) * cells + index.geometric[node, a] if live else sink
+                (tick + 1) * cells + index.geometric[node, a] if live and not blocked else sink
             )
         return slot
 
@@ -260,6 +288,64 @@ def _state_of_space_time(index, slot):
     if _is(index, SpaceTimeIndex):
         return lambda index, slot: index.ids[slot]
     return None
+
+
+@nb.njit(cache=True)
+def _fails_everywhere(index, node, a):
+    """Write that move ``a`` of ``node`` fails at every tick: into the rows made (those who have
+    not tried it; the tree told) and, through ``static_hit``, the rows made later."""
+    if index.static_hit[node, a]:
+        return
+    index.static_hit[node, a] = True
+    sink = index.cells * (index.horizon + 1)
+    s = index.node_head[node]
+    while s >= 0:
+        if index.outcome[s, a] < 0 and index.degree[s] > 0:
+            index.outcome[s, a] = HIT_OBSTACLE
+            index.next_state[s, a] = sink
+            lose(index.tree, s, a)
+        s = index.node_next[s]
+
+
+@overload(observe)
+def _observe_space_time(index, slot, action, outcome):
+    if not _is(index, SpaceTimeIndex):
+        return None
+
+    def impl(index, slot, action, outcome):
+        if outcome != MOVED:
+            lose(index.tree, slot, action)
+        if action >= 8:  # the wait proves nothing of the map
+            return
+        width = index.width
+        height = index.cells // width
+        known = index.known
+        node = index.ids[slot] % index.cells
+        target = free_target(node, action, width, height)
+        was = known[target] if target >= 0 else BLOCKED
+        observe_cells(node, action, target if outcome == MOVED else -1, outcome, width, height,
+                      known, False)  # fmt: skip
+        if outcome in (MOVED, COLLISION):
+            return
+        _fails_everywhere(index, node, action)
+        if was == BLOCKED or known[target] != BLOCKED:
+            return
+        # the target is proved blocked: every move into it or past its corner fails
+        row, col = target // width, target % width
+        for r in range(max(row - 1, 0), min(row + 2, height)):
+            for c in range(max(col - 1, 0), min(col + 2, width)):
+                n = r * width + c
+                if n == target:
+                    continue
+                for a in range(8):
+                    t = free_target(n, a, width, height)
+                    if t < 0:
+                        continue
+                    side1, side2 = known[n + DELTA_COL[a]], known[n + DELTA_ROW[a] * width]
+                    if untried_fails(a, known[t], side1, side2, False):
+                        _fails_everywhere(index, n, a)
+
+    return impl
 
 
 @nb.njit(cache=True, inline="always")
@@ -321,7 +407,9 @@ def tables(world: SpaceTimeWorld, capacity: int) -> tuple[SpaceTimeIndex, SpaceT
         np.zeros((capacity, a), dtype=np.int64), np.zeros((capacity, a)),
         np.zeros((capacity, a), dtype=np.int8), world.geometric, world.step_cost,
         world.cell_heuristic, int(world.goal), world.cells, int(world.horizon),
-        Tree.new(capacity, a),
+        Tree.new(capacity, a), np.zeros(world.cells, dtype=np.int8),
+        np.zeros((world.cells, a), dtype=np.bool_), np.full(world.cells, -1, dtype=np.int64),
+        np.empty(capacity, dtype=np.int64), int(world.width),
     )  # fmt: skip
     dynamics = SpaceTimeDynamics(
         world.geometric, world.legal, world.static_outcome, world.step_cost,
@@ -329,6 +417,43 @@ def tables(world: SpaceTimeWorld, capacity: int) -> tuple[SpaceTimeIndex, SpaceT
         int(world.horizon), index.ids, np.zeros((capacity, a), dtype=np.bool_),
     )  # fmt: skip
     return index, dynamics
+
+
+def grow(
+    world: SpaceTimeWorld, index: SpaceTimeIndex, dynamics: SpaceTimeDynamics, capacity: int
+) -> tuple[SpaceTimeIndex, SpaceTimeDynamics]:
+    """Larger tables holding what ``index`` and ``dynamics`` hold: every slot keeps its number,
+    its rows (the learned model, the gate's marks) and its place in its node's list, and the
+    static knowledge is kept; only the search tree starts afresh (the next search from the
+    start rebuilds it on the kept model)."""
+    used = int(index.meta[0])
+    if capacity < used:
+        raise ValueError("an index grows to at least the slots it uses")
+    bigger, gate = tables(world, capacity)
+    _rehash(index.ids, used, bigger)
+    rows = ("terminal", "degree", "h", "tried", "next_state", "cost", "outcome", "node_next")
+    for name in rows:
+        getattr(bigger, name)[:used] = getattr(index, name)[:used]
+    for name in ("known", "static_hit", "node_head"):
+        getattr(bigger, name)[:] = getattr(index, name)
+    gate.queried[:used] = dynamics.queried[:used]
+    return bigger, gate
+
+
+@nb.njit(cache=True)
+def _rehash(ids, used, index):
+    """Put the states ``ids[:used]`` into ``index``'s (empty) hash at slots ``0 .. used - 1``."""
+    keys = index.keys
+    mask = keys.shape[0] - 1
+    for slot in range(used):
+        state = ids[slot]
+        k = _mix(state, index.meta[1])
+        while keys[k] != -1:
+            k = (k + 1) & mask
+        keys[k] = state
+        index.slots[k] = slot
+        index.ids[slot] = state
+    index.meta[0] = used
 
 
 @nb.njit(cache=True)

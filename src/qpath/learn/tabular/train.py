@@ -164,7 +164,7 @@ def _tiny_space_time() -> SpaceTimeWorld:
         start=0, goal=1, horizon=2, geometric=geometric, legal=legal,
         static_outcome=np.where(legal, MOVED, HIT_WALL).astype(np.int8), step_cost=np.ones(9),
         cell_heuristic=np.array([1.0, 0.0]), forbidden_cells=np.zeros(0, dtype=np.int64),
-        forbidden_moves=np.zeros(0, dtype=np.int64), key_ticks=3,
+        forbidden_moves=np.zeros(0, dtype=np.int64), key_ticks=3, width=2,
     )  # fmt: skip
 
 
@@ -447,9 +447,10 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
                     settings: dict) -> TabularResult:  # fmt: skip
     """``dyna`` on a :class:`SpaceTimeWorld`. Its tables hold the touched states only, so the
     result's ``q_table`` and ``queried`` are by slot: row ``i`` is state ``stats['ids'][i]``;
-    ``path`` holds state numbers (``tick * cells + node``). When the index fills up, learning
-    starts again on one twice as large (``stats['restarts']``); ``episodes``, ``env_steps`` and
-    ``train_seconds`` count every attempt (the per-episode arrays: the last one's)."""
+    ``path`` holds state numbers (``tick * cells + node``). When the index fills up, it grows
+    to twice its size keeping what was learned (:func:`.spacetime.grow`; ``stats['restarts']``
+    counts the growths) and learning goes on; the episode the index filled up in is cut off
+    (its steps count, it does not)."""
     if spec.kind == "q":
         gigabytes = world.states * world.actions * 40 / 1e9
         raise InputError(
@@ -462,14 +463,24 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
     _make_ready("space-time")
     capacity = min(world.states, spacetime.FIRST_CAPACITY)
     seconds = 0.0
-    episodes = steps = restarts = 0  # of the attempts given up on a full index
-    while True:  # grown (and learned again) while the index fills up
+    episodes = steps = restarts = 0  # of the attempts cut off by a full index
+    history = History()
+    index: Any = None
+    while True:  # grown (what was learned kept) while the index fills up
         t0 = time.perf_counter()
-        index, dynamics = spacetime.tables(world, capacity)
+        if index is None:
+            index, dynamics = spacetime.tables(world, capacity)
+        else:
+            index, dynamics = spacetime.grow(world, index, dynamics, capacity)
         start = spacetime.make_slot(index, int(world.start))
         belief = Belief(index.tried, index.next_state, index.cost, index.outcome)
         run = run_dyna(start, index.terminal, index.degree, belief, index.h, dynamics, index,
                        resolved, progress, t0)  # fmt: skip
+        returns, lengths, hits, secs = run.history.arrays()
+        history.returns.append(returns)
+        history.lengths.append(lengths)
+        history.hits.append(hits)
+        history.seconds.append(secs + seconds)
         seconds += run.seconds
         if run.status != dyna.FULL:
             break
@@ -486,7 +497,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
         cost = float(index.cost[run.plan[0][:-1], actions].sum())
     else:
         path, actions, cost = np.array([world.start]), np.zeros(0, dtype=np.int64), np.inf
-    returns, lengths, hits, secs = run.history.arrays()
+    returns, lengths, hits, secs = history.arrays()
     q = np.full((used, world.actions), -np.inf)  # minus each tried move's cost, as a report
     tried = index.tried[:used]
     q[tried] = -index.cost[:used][tried]
