@@ -118,6 +118,47 @@ def test_mended_search_costs_what_a_fresh_astar_does_after_every_learned_hit(
     assert same_cost(value, referee.arrival + tick_cost(horizon) * referee.cost)
 
 
+@settings(max_examples=40, deadline=None)
+@given(**SCENARIOS)
+def test_mended_search_goes_on_where_it_stopped_when_the_index_grows(
+    seed, side, density, count, horizon
+):
+    # the index starts with 4 slots: searches stop on a full index, which grows (keeping the
+    # model and the tree) and the search goes on; each plan costs what a fresh A* finds
+    scenario = random_scenario(seed, side, density, count, horizon)
+    world = space_time_grid(scenario, horizon)
+    n = world.states
+    index, dynamics = spacetime.tables(world, min(4, n))
+    start = spacetime.make_slot(index, world.start)
+    plan = (np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64))
+    fresh = (np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64))
+    grown = 0
+    for _ in range(n * world.actions):
+        while True:  # the mended search, and a fresh one on the same model, each until done
+            belief = Belief(index.tried, index.next_state, index.cost, index.outcome)
+            value, moves = _tree_astar(start, index, belief, *plan)
+            expected, expected_moves = _fresh_astar(start, index, belief, Search.new(n), *fresh)
+            if moves != -2 and expected_moves != -2:
+                break
+            before = index.tree.meta.copy()
+            index, dynamics = spacetime.grow(world, index, dynamics, min(n, 2 * len(index.ids)))
+            np.testing.assert_array_equal(index.tree.meta, before)  # the same tree goes on
+            grown += 1
+        assert (moves < 0) == (expected_moves < 0)
+        if moves < 0:
+            break
+        assert same_cost(value, expected)
+        states, actions = plan[0][: moves + 1], plan[1][:moves]
+        if belief.tried[states[:-1], actions].all():
+            break
+        for s, a in zip(states[:-1], actions, strict=True):
+            s2, moved = _try(dynamics, index, belief, s, a)
+            if not moved:
+                break
+            assert s2 >= 0  # (the plan's states have their slots)
+    assert grown > 0 or n <= 4
+
+
 @pytest.mark.parametrize(("slots", "actions"), [(1 << 27, 9), (10, 17)], ids=["slots", "actions"])
 def test_tree_beyond_its_codes_is_refused_naming_the_size(slots, actions):
     with pytest.raises(InputError, match=f"asked for {slots:,} of {actions}"):

@@ -518,7 +518,9 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
     open at its exact value, and its key is at most the path's cost; the search stops only
     when no key left is below the best terminal found. A state with more expanded
     predecessors than its row of ``preds`` holds (a space-time state has at most 14) makes
-    the next call search afresh. ``tree.meta[T_TOUCHED]``: the states this call
+    the next call search afresh. A full index ends the call with the tree as after an A*
+    step (the state being expanded back on the open list): the next call, on the grown index
+    (:func:`~.spacetime.grow`), goes on. ``tree.meta[T_TOUCHED]``: the states this call
     expanded or repaired."""
     g = tree.g
     h = tree.h
@@ -600,8 +602,11 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
             t = child[u, a]
             if t < 0 or state_of(index, t) != next_state[u, a]:
                 t = slot_of(index, next_state[u, a])
-                if t < 0:  # the index is full
-                    meta[T_READY] = 0
+                if t < 0:  # the index is full: u goes back on the open list (what it
+                    # offered so far stands), for the call after the index has grown
+                    heap_set(heap, pos, key1, key2, meta, u, gu + h[u], -gu)
+                    meta[T_ENDS] = ends
+                    meta[T_TOUCHED] = touched
                     return np.inf, -2
                 if t >= meta[T_SEEN]:
                     _see(tree, index, t)

@@ -423,9 +423,9 @@ def grow(
     world: SpaceTimeWorld, index: SpaceTimeIndex, dynamics: SpaceTimeDynamics, capacity: int
 ) -> tuple[SpaceTimeIndex, SpaceTimeDynamics]:
     """Larger tables holding what ``index`` and ``dynamics`` hold: every slot keeps its number,
-    its rows (the learned model, the gate's marks) and its place in its node's list, and the
-    static knowledge is kept; only the search tree starts afresh (the next search from the
-    start rebuilds it on the kept model)."""
+    its rows (the learned model, the gate's marks, the search tree's) and its place in its
+    node's list, and the static knowledge is kept; the next search from the start goes on
+    with the tree (:func:`~.search.tree_astar`)."""
     used = int(index.meta[0])
     if capacity < used:
         raise ValueError("an index grows to at least the slots it uses")
@@ -437,6 +437,12 @@ def grow(
     for name in ("known", "static_hit", "node_head"):
         getattr(bigger, name)[:] = getattr(index, name)
     gate.queried[:used] = dynamics.queried[:used]
+    for name in Tree._fields:
+        old, new = getattr(index.tree, name), getattr(bigger.tree, name)
+        if name in ("meta", "work_size"):
+            new[:] = old
+        else:  # by slot
+            new[:used] = old[:used]
     return bigger, gate
 
 

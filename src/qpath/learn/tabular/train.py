@@ -465,6 +465,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
     seconds = 0.0
     episodes = steps = restarts = 0  # of the attempts cut off by a full index
     history = History()
+    counters: dict[str, int] = {}  # the kernel's counters, summed over the attempts
     index: Any = None
     while True:  # grown (what was learned kept) while the index fills up
         t0 = time.perf_counter()
@@ -482,6 +483,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
         history.hits.append(hits)
         history.seconds.append(secs + seconds)
         seconds += run.seconds
+        counters = {name: counters.get(name, 0) + count for name, count in run.stats.items()}
         if run.status != dyna.FULL:
             break
         episodes, steps, restarts = episodes + run.episodes, steps + run.steps, restarts + 1
@@ -501,7 +503,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
     q = np.full((used, world.actions), -np.inf)  # minus each tried move's cost, as a report
     tried = index.tried[:used]
     q[tried] = -index.cost[:used][tried]
-    stats = {**run.stats, "tried": int(tried.sum()), "states": used, "restarts": restarts,
+    stats = {**counters, "tried": int(tried.sum()), "states": used, "restarts": restarts,
              "bytes": used * BYTES_PER_SLOT, "ids": ids}  # fmt: skip
     return TabularResult(
         learner=str(resolved["learner"]), settings=resolved, path=path, actions=actions, cost=cost,
