@@ -136,7 +136,8 @@ def learned_row(name: str, grid: Grid, k: int, count: int, dense: bool,
                 f"| {seed} | {result.arrival} | {path.arrival} | {seconds * 1e3:.2f} | "
                 f"{train * 1e3:.1f} | {train / seconds:.0f}x | {result.episodes:,} | "
                 f"{stats['restarts']} | {stats['states']:,} | "
-                f"{stats['touched'] / stats['plans']:,.0f} | {static:,} | {obstacle:,} |"
+                f"{stats['touched'] / stats['plans']:,.0f} | {static:,} | {obstacle:,} | "
+                f"{stats['inferred']:,} |"
             )
         if dense:
             began = time.perf_counter()
@@ -230,14 +231,16 @@ def main() -> None:
     lines += [
         large_row(args.large_count, detail),
         "",
-        f"{LARGE}, K = 200, a line a scenario (episodes: every attempt's, the index grown "
-        "and learning started again `restarts` times; states: the last attempt's; touched a plan: "
-        "the states the searches expanded or repaired a plan, in the last attempt; hits: the "
-        "moves the learner tried that hit a static block or left the map / an obstacle)",
+        f"{LARGE}, K = 200, a line a scenario (growths: how often the index grew, what was "
+        "learned kept; states: those the learner made; touched a plan: the states the searches "
+        "expanded or repaired a plan; hits: the moves the learner tried that hit a static block "
+        "or left the map / an obstacle; inferred: the moves it knew to fail without trying "
+        "them, from a static hit at another tick or next to them)",
         "",
         "| seed | arrival | referee | referee ms | dyna ms | dyna / referee | episodes | "
-        "restarts | states | touched a plan | static hits | obstacle hits |",
-        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "growths | states | touched a plan | static hits | obstacle hits | inferred |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+        "| ---: |",
         *detail,
     ]
     if args.modeled_only:

@@ -197,7 +197,7 @@ def test_a_bump_into_the_static_map_is_learned_at_every_tick(seed):
     target = world.geometric[node, action]
     into = orthogonal & (target != node)
     assert len(np.unique(target[into])) == into.sum()
-    assert result.converged
+    assert result.converged and result.stats["inferred"] > 0
 
 
 def test_q_learners_on_a_made_on_first_touch_world_say_how_big_dense_tables_would_be():

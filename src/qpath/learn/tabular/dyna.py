@@ -241,7 +241,8 @@ def dyna_chunk(dynamics, start, terminal, degree, belief, h, rest, search, plan_
     new episode begins (:func:`plan_from_start` before the first call). Returns
     ``(episodes, env_steps, status)``, status :data:`FULL` when the ``index`` (the slots of
     the states, :func:`~.search.slot_of`; ``start`` is a slot) ran out of room: the caller
-    starts again with a larger one. The searches sharpen ``h`` (see the module)."""
+    goes on with a larger one (the episode it filled up in is cut off). The searches sharpen
+    ``h`` (see the module)."""
     tried = belief.tried
     b_next = belief.next_state
     b_cost = belief.cost

@@ -503,7 +503,9 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
     q = np.full((used, world.actions), -np.inf)  # minus each tried move's cost, as a report
     tried = index.tried[:used]
     q[tried] = -index.cost[:used][tried]
-    stats = {**counters, "tried": int(tried.sum()), "states": used, "restarts": restarts,
+    inferred = int(((index.outcome[:used] > MOVED) & ~tried).sum())  # known without trying
+    stats = {**counters, "tried": int(tried.sum()), "inferred": inferred, "states": used,
+             "restarts": restarts,
              "bytes": used * BYTES_PER_SLOT, "ids": ids}  # fmt: skip
     return TabularResult(
         learner=str(resolved["learner"]), settings=resolved, path=path, actions=actions, cost=cost,
