@@ -135,7 +135,7 @@ def learned_row(name: str, grid: Grid, k: int, count: int, dense: bool,
             detail.append(
                 f"| {seed} | {result.arrival} | {path.arrival} | {seconds * 1e3:.2f} | "
                 f"{train * 1e3:.1f} | {train / seconds:.0f}x | {result.episodes:,} | "
-                f"{stats['restarts']} | {stats['states']:,} | "
+                f"{stats['growths']} | {stats['states']:,} | "
                 f"{stats['touched'] / stats['plans']:,.0f} | {static:,} | {obstacle:,} | "
                 f"{stats['inferred']:,} |"
             )

@@ -173,11 +173,11 @@ def test_a_full_index_grows_keeping_what_was_learned_and_learning_ends_the_same(
     monkeypatch.setattr(spacetime, "FIRST_CAPACITY", 64)
     cramped = learn_arrival(scenario, dense=False)
     assert cramped.path == roomy.path and cramped.result.converged
-    restarts = cramped.result.stats["restarts"]
-    assert restarts > 0 == roomy.result.stats["restarts"]
+    growths = cramped.result.stats["growths"]
+    assert growths > 0 == roomy.result.stats["growths"]
     # nothing learned is lost: at most the episodes the index filled up in are added (learning
     # again from scratch after each growth took 24 episodes here, against 14)
-    assert cramped.episodes <= roomy.episodes + restarts
+    assert cramped.episodes <= roomy.episodes + growths
     assert len(cramped.result.episode_returns) == cramped.result.episodes  # every attempt's
 
 

@@ -448,7 +448,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
     """``dyna`` on a :class:`SpaceTimeWorld`. Its tables hold the touched states only, so the
     result's ``q_table`` and ``queried`` are by slot: row ``i`` is state ``stats['ids'][i]``;
     ``path`` holds state numbers (``tick * cells + node``). When the index fills up, it grows
-    to twice its size keeping what was learned (:func:`.spacetime.grow`; ``stats['restarts']``
+    to twice its size keeping what was learned (:func:`.spacetime.grow`; ``stats['growths']``
     counts the growths) and learning goes on; the episode the index filled up in is cut off
     (its steps count, it does not)."""
     if spec.kind == "q":
@@ -463,7 +463,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
     _make_ready("space-time")
     capacity = min(world.states, spacetime.FIRST_CAPACITY)
     seconds = 0.0
-    episodes = steps = restarts = 0  # of the attempts cut off by a full index
+    episodes = steps = growths = 0  # of the attempts cut off by a full index
     history = History()
     counters: dict[str, int] = {}  # the kernel's counters, summed over the attempts
     index: Any = None
@@ -486,7 +486,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
         counters = {name: counters.get(name, 0) + count for name, count in run.stats.items()}
         if run.status != dyna.FULL:
             break
-        episodes, steps, restarts = episodes + run.episodes, steps + run.steps, restarts + 1
+        episodes, steps, growths = episodes + run.episodes, steps + run.steps, growths + 1
         if capacity >= world.states:
             raise AssertionError("dyna: an index of every state cannot be full")
         capacity = min(world.states, 2 * capacity)
@@ -505,7 +505,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
     q[tried] = -index.cost[:used][tried]
     inferred = int(((index.outcome[:used] > MOVED) & ~tried).sum())  # known without trying
     stats = {**counters, "tried": int(tried.sum()), "inferred": inferred, "states": used,
-             "restarts": restarts,
+             "growths": growths,
              "bytes": used * BYTES_PER_SLOT, "ids": ids}  # fmt: skip
     return TabularResult(
         learner=str(resolved["learner"]), settings=resolved, path=path, actions=actions, cost=cost,
