@@ -11,11 +11,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import shortest_path
 
 from qpath.dynamic.referee import earliest_arrival
 from qpath.dynamic.world import space_time_grid, tick_cost
 from qpath.errors import InputError, NoPathError
 from qpath.grid import MOVED
+from qpath.learn.model import H_SCALE
 from qpath.learn.tabular import spacetime
 from qpath.learn.tabular.search import (
     Belief,
@@ -157,6 +160,56 @@ def test_mended_search_goes_on_where_it_stopped_when_the_index_grows(
                 break
             assert s2 >= 0  # (the plan's states have their slots)
     assert grown > 0 or n <= 4
+
+
+def _learned_static_ticks(index):
+    """The fewest ticks to the goal from each node over the moves not known to fail at every
+    tick (``index.cells`` where none is left), from scratch."""
+    cells = index.cells
+    nodes = np.repeat(np.arange(cells), 8)
+    targets = index.geometric[:, :8].ravel()
+    live = ~index.static_hit[:, :8].ravel() & (targets != nodes)
+    graph = csr_array((np.ones(live.sum()), (targets[live], nodes[live])), shape=(cells, cells))
+    ticks = shortest_path(graph, indices=index.goal, unweighted=True)
+    return np.where(np.isfinite(ticks), ticks, cells).astype(np.int64)
+
+
+@settings(max_examples=60, deadline=None)
+@given(**SCENARIOS, tries=st.integers(1, 60), data=st.randoms(use_true_random=False))
+def test_the_heuristic_counts_the_ticks_on_the_static_map_learned_so_far(
+    seed, side, density, count, horizon, tries, data
+):
+    # random moves tried from random free cells at random ticks: after each one, the ticks the
+    # learner keeps are those of the static map it learned (from scratch), and every row made
+    # has the heuristic cell_h + (those ticks - Chebyshev ticks), in the tree too
+    scenario = random_scenario(seed, side, density, count, horizon)
+    world = space_time_grid(scenario, horizon)
+    index, dynamics, belief = _tables(world)
+    chebyshev = spacetime.StaticTicks.new(world.width, world.cells, world.goal).ticks
+    free = np.flatnonzero(world.legal[:, 8])
+    n = world.states
+    plan = (np.zeros(n + 1, dtype=np.int64), np.zeros(n, dtype=np.int64))
+    start = spacetime.make_slot(index, world.start)
+    for _ in range(tries):
+        node, tick, a = data.choice(free), data.randrange(horizon), data.randrange(8)
+        slot = spacetime.make_slot(index, tick * world.cells + int(node))
+        _try(dynamics, index, belief, slot, a)
+        _tree_astar(start, index, belief, *plan)  # (rows made in the tree, some of them open)
+        ticks = _learned_static_ticks(index)
+        np.testing.assert_array_equal(index.static.ticks, ticks)
+        lifted = world.cell_heuristic + (ticks - chebyshev)
+        np.testing.assert_allclose(index.cell_h, lifted, rtol=0, atol=1e-9)
+        made = np.arange(int(index.meta[0]))
+        node_of = index.ids[made] % world.cells
+        rows = (index.ids[made] < world.cells * (horizon + 1)) & (node_of != world.goal)
+        expected = index.cell_h[node_of[rows]] * H_SCALE
+        assert (index.h[made][rows] >= expected - 1e-9).all()
+        seen = made[rows] < index.tree.meta[3]
+        np.testing.assert_allclose(index.tree.h[made[rows][seen]], expected[seen], atol=1e-9)
+        tree = index.tree
+        open_ = made[: tree.meta[3]][tree.pos[: tree.meta[3]] >= 0]
+        np.testing.assert_allclose(tree.key1[open_], tree.g[open_] + tree.h[open_], atol=1e-9)
+    assert (index.static.ticks >= chebyshev).all()
 
 
 @pytest.mark.parametrize(("slots", "actions"), [(1 << 27, 9), (10, 17)], ids=["slots", "actions"])

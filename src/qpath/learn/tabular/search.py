@@ -88,8 +88,8 @@ def state_of(index, slot):
 
 
 def base_heuristic(index, slot):
-    """The world's own (consistent) heuristic of the state in ``slot``, as it was when the slot
-    was made. Numba-only (overloaded per index type that supports :func:`tree_astar`)."""
+    """The index's (consistent) heuristic of the state in ``slot``, as it is now. Numba-only
+    (overloaded per index type that supports :func:`tree_astar`)."""
     raise NotImplementedError
 
 
@@ -293,7 +293,7 @@ def model_astar(source, terminal, degree, belief, h, rest, search, plan_state, p
 
 class Tree(NamedTuple):
     """Scratch of :func:`tree_astar`, kept between its calls: the last search's tree. Per slot:
-    ``g``, the ``parent`` state and ``parent_action``, the world's heuristic ``h`` (fixed), the
+    ``g``, the ``parent`` state and ``parent_action``, the index's heuristic ``h``, the
     open list (``heap``, ``pos``: place in it or ``-1``; keys ``key1`` = ``g + h``, ``key2`` =
     ``-g``), the repair's queue (``work``, ``work_pos``, ``work_size``), its ``mark`` and its
     ``affected`` list; what the expansions saw: ``child[s, a]`` (the slot move ``a`` of ``s``
@@ -509,9 +509,11 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
     Between two calls the model may only lose moves (a hit leaves the model, a success is
     what the model assumed), each told through :func:`lose`: the tree is mended
     (:func:`_repair`), then A* goes on from its open list until the best terminal found costs
-    no more than the smallest key left. The heuristic is the world's own
-    (:func:`base_heuristic`, consistent on the model; not sharpened), so an expanded state
-    keeps its exact value for every later model unless it lies below a lost move.
+    no more than the smallest key left. The heuristic is the index's
+    (:func:`base_heuristic`, consistent on the model; not sharpened by the searches, it may
+    rise between two calls as the world learns, the open list re-keyed), so an expanded state
+    keeps its exact value for every later model unless it lies below a lost move (a value
+    does not depend on the heuristic).
 
     The usual A* argument gives the optimum: on a cheapest path to a terminal, the first state
     that is not expanded has an expanded predecessor on the path (or is the start), so it is

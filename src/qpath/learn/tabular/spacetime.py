@@ -11,8 +11,9 @@ crashed sink ``cells * (horizon + 1)``) and its dynamics and optimistic model ar
   of a forbidden move (a swap), goes to ``(cell', tick + 1)``; anything else is a hit into the
   sink (illegal moves keep their static outcome code, collisions are :data:`COLLISION`);
 * assumed: every move goes to its geometric neighbour at the next tick (off the map: the same
-  cell) at its true cost; the heuristic ``cell_heuristic[node]`` must be consistent on that
-  model and zero at the goal (e.g. Chebyshev ticks plus ``eps`` times octile).
+  cell) at its true cost; the heuristic ``cell_heuristic[node]`` is the Chebyshev ticks to the
+  goal plus a heuristic of the cost beyond a tick (consistent on that model for the costs
+  ``step_cost - 1``, zero at the goal; e.g. ``eps`` times octile).
 
 The learner knows the grid's rules (its size, the moves, no corner cutting), as every grid
 learner does (:mod:`qpath.learn.model`), and that a bump into the static map (a static
@@ -21,7 +22,9 @@ proves at every tick (:func:`~.search.observe`). The move itself fails at every 
 does, once the observe rule of :func:`~qpath.learn.model.observe_cells` proves the target
 cell blocked, every move into that cell or past its corner. The searches then never plan
 through that cell again, at any tick, where the world made of (cell, tick) states alone
-would need a bump at each tick to learn it.
+would need a bump at each tick to learn it. The learner's heuristic follows the static map
+it learned: the Chebyshev ticks in ``cell_heuristic`` are replaced by the fewest ticks over
+the moves not known to fail (:class:`StaticTicks`, :func:`_raise_ticks`).
 
 The ``dyna`` kernel (:mod:`.dyna`, the same as on dense worlds) runs on an open-addressing
 hash index (:class:`SpaceTimeIndex`): the learner's tables hold one row a state the searches
@@ -37,7 +40,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -45,9 +48,18 @@ from numba.extending import overload
 
 from ...errors import InputError
 from ...grid import HIT_OBSTACLE, MOVED
-from ..model import BLOCKED, H_SCALE, free_target, observe_cells, untried_fails
+from ..model import (
+    BLOCKED,
+    H_SCALE,
+    free_target,
+    heap_remove,
+    heap_set,
+    observe_cells,
+    untried_fails,
+)
 from ..world import DELTA_COL, DELTA_ROW
 from .search import (
+    T_SEEN,
     T_TOUCHED,
     Tree,
     _is,
@@ -84,7 +96,8 @@ class SpaceTimeWorld:
     module). ``geometric[node, a]``: the geometric neighbour of each of the 9 actions (off the
     map: ``node``); ``legal[node, a]`` and ``static_outcome[node, a]``: whether the move is
     legal on the static map and its outcome code; ``step_cost[a]`` (> 0); ``cell_heuristic``
-    (by node, consistent on the assumption, zero at ``goal``); ``forbidden_cells`` (sorted keys
+    (by node, Chebyshev ticks plus a consistent heuristic of the cost beyond a tick, see the
+    module); ``forbidden_cells`` (sorted keys
     ``node * key_ticks + t``) and ``forbidden_moves`` (sorted keys ``(a * cells + b) *
     key_ticks + t``: something moves from ``a`` to ``b`` between ``t`` and ``t + 1``);
     ``width``: the grid's (nodes ``row * width + col``; actions 0-7 are the moves of
@@ -148,6 +161,36 @@ class SpaceTimeWorld:
             raise InputError("world.forbidden_cells must be sorted keys node * key_ticks + tick")
 
 
+class StaticTicks(NamedTuple):
+    """What the learner's heuristic knows of the static map: ``ticks[node]``, the fewest ticks
+    to the goal over the moves not known to fail at every tick (the cells it has not learned
+    blocked taken as free; ``cells`` where none is left), kept exact as moves are learned to
+    fail (:func:`_raise_ticks`); with the scratch of that update by node (a heap: ``heap``,
+    ``pos``, ``key``; ``mark``, the nodes ``raised`` and their ``old`` ticks) and ``meta``
+    (the heap's size, the update's stamp)."""
+
+    ticks: np.ndarray
+    heap: np.ndarray
+    pos: np.ndarray
+    key: np.ndarray
+    mark: np.ndarray
+    raised: np.ndarray
+    old: np.ndarray
+    meta: np.ndarray
+
+    @classmethod
+    def new(cls, width: int, cells: int, goal: int) -> StaticTicks:
+        """Nothing learned yet: the Chebyshev distance to ``goal``."""
+        nodes = np.arange(cells, dtype=np.int64)
+        ticks = np.maximum(abs(nodes // width - goal // width), abs(nodes % width - goal % width))
+
+        def ints() -> np.ndarray:
+            return np.zeros(cells, dtype=np.int64)
+
+        return cls(ticks, ints(), np.full(cells, -1, dtype=np.int64), np.zeros(cells), ints(),
+                   ints(), ints(), np.zeros(2, dtype=np.int64))  # fmt: skip
+
+
 class SpaceTimeIndex(NamedTuple):
     """The learner's side of a :class:`SpaceTimeWorld`: the open-addressing hash (``keys``:
     state or ``-1``, ``slots``), ``ids[slot]`` (the state of a slot), ``meta`` (slots used,
@@ -155,8 +198,10 @@ class SpaceTimeIndex(NamedTuple):
     ``degree``, ``h`` and the belief), the assumption they are made from (geometry only), the
     searches' :class:`~.search.Tree` (:func:`~.search.tree_astar`), and what the learner
     knows of the static map: ``known[node]`` (:data:`~qpath.learn.model.UNKNOWN` / ``FREE`` /
-    ``BLOCKED``), ``static_hit[node, a]`` (the move fails at every tick) and the slots of each
-    node (``node_head[node]``, then ``node_next[slot]``; ``-1`` ends)."""
+    ``BLOCKED``), ``static_hit[node, a]`` (the move fails at every tick), the slots of each
+    node (``node_head[node]``, then ``node_next[slot]``; ``-1`` ends), the ticks to the goal on
+    that map (``static``) and the heuristic by node it gives (``cell_h``, the world's
+    ``cell_heuristic`` raised by as many ticks)."""
 
     keys: np.ndarray
     slots: np.ndarray
@@ -181,6 +226,7 @@ class SpaceTimeIndex(NamedTuple):
     node_head: np.ndarray
     node_next: np.ndarray
     width: int
+    static: StaticTicks
 
 
 class SpaceTimeDynamics(NamedTuple):
@@ -297,6 +343,10 @@ def _fails_everywhere(index, node, a):
     if index.static_hit[node, a]:
         return
     index.static_hit[node, a] = True
+    st = index.static  # node's ticks to the goal may rise (:func:`_raise_ticks`)
+    if st.pos[node] < 0:
+        k = float(st.ticks[node])
+        heap_set(st.heap, st.pos, st.key, st.key, st.meta, node, k, k)
     sink = index.cells * (index.horizon + 1)
     s = index.node_head[node]
     while s >= 0:
@@ -329,6 +379,7 @@ def _observe_space_time(index, slot, action, outcome):
             return
         _fails_everywhere(index, node, action)
         if was == BLOCKED or known[target] != BLOCKED:
+            _raise_ticks(index)
             return
         # the target is proved blocked: every move into it or past its corner fails
         row, col = target // width, target % width
@@ -344,8 +395,100 @@ def _observe_space_time(index, slot, action, outcome):
                     side1, side2 = known[n + DELTA_COL[a]], known[n + DELTA_ROW[a] * width]
                     if untried_fails(a, known[t], side1, side2, False):
                         _fails_everywhere(index, n, a)
+        _raise_ticks(index)
 
     return impl
+
+
+@nb.njit(cache=True, inline="always")
+def _supported(index, u, stamp):
+    """Whether a move of ``u`` not known to fail leads to a node one tick nearer the goal
+    that is not raised in this update."""
+    st = index.static
+    for a in range(8):
+        v = index.geometric[u, a]
+        if (not index.static_hit[u, a] and v != u and st.mark[v] != stamp
+                and st.ticks[v] == st.ticks[u] - 1):  # fmt: skip
+            return True
+    return False
+
+
+@nb.njit(cache=True)
+def _raise_ticks(index):
+    """Bring ``index.static.ticks`` up to date after moves were learned to fail at every tick
+    (their nodes queued by :func:`_fails_everywhere`), and raise the heuristic of the nodes
+    whose ticks rose by as many ticks, in every row made (the tree's open list re-keyed).
+
+    Ticks only rise (moves only leave the static map). The update is a decremental BFS: in
+    order of their old ticks, a queued node that has lost every move one tick nearer the goal
+    (to a node that kept its ticks) is raised and queues the nodes that such a move of theirs
+    reaches it from; the raised ones then get their new ticks, a Dijkstra among them from
+    the nodes that kept theirs. The heuristic ``cell_h + (ticks - Chebyshev ticks)`` stays
+    consistent on the model (a move's tick lowers ``ticks`` by at most one, and ``cell_h``
+    minus the Chebyshev ticks is consistent on the cost beyond a tick) and admissible for the
+    world (the static map has at least these failing moves)."""
+    st = index.static
+    ticks = st.ticks
+    mark = st.mark
+    meta = st.meta
+    if meta[0] == 0:
+        return
+    geometric = index.geometric
+    hit = index.static_hit
+    unreached = index.cells  # (more than any number of ticks)
+    stamp = meta[1] + 1
+    meta[1] = stamp
+    count = 0
+    while meta[0] > 0:
+        u = st.heap[0]
+        heap_remove(st.heap, st.pos, st.key, st.key, meta, u)
+        if u == index.goal or ticks[u] >= unreached or _supported(index, u, stamp):
+            continue
+        mark[u] = stamp
+        st.raised[count] = u
+        st.old[count] = ticks[u]
+        count += 1
+        for b in range(8):  # w reaches u by the opposite move, (b + 4) % 8
+            w = geometric[u, b]
+            if (w != u and not hit[w, (b + 4) & 7] and mark[w] != stamp
+                    and ticks[w] == ticks[u] + 1 and st.pos[w] < 0):  # fmt: skip
+                k = float(ticks[w])
+                heap_set(st.heap, st.pos, st.key, st.key, meta, w, k, k)
+    for i in range(count):
+        ticks[st.raised[i]] = unreached
+    for i in range(count):  # the raised, from the nodes that kept their ticks
+        u = st.raised[i]
+        for a in range(8):
+            v = geometric[u, a]
+            if not hit[u, a] and v != u and mark[v] != stamp and ticks[v] + 1 < ticks[u]:
+                ticks[u] = ticks[v] + 1
+        if ticks[u] < unreached:
+            k = float(ticks[u])
+            heap_set(st.heap, st.pos, st.key, st.key, meta, u, k, k)
+    while meta[0] > 0:
+        u = st.heap[0]
+        heap_remove(st.heap, st.pos, st.key, st.key, meta, u)
+        for b in range(8):
+            w = geometric[u, b]
+            if w != u and mark[w] == stamp and not hit[w, (b + 4) & 7] and ticks[u] + 1 < ticks[w]:
+                ticks[w] = ticks[u] + 1
+                k = float(ticks[w])
+                heap_set(st.heap, st.pos, st.key, st.key, meta, w, k, k)
+    tree = index.tree
+    seen = tree.meta[T_SEEN]
+    for i in range(count):
+        u = st.raised[i]
+        index.cell_h[u] += ticks[u] - st.old[i]
+        h = index.cell_h[u] * H_SCALE
+        s = index.node_head[u]
+        while s >= 0:  # (u is not the goal: no row of it is terminal)
+            index.h[s] = max(index.h[s], h)
+            if s < seen:
+                tree.h[s] = h
+                if tree.pos[s] >= 0:
+                    heap_set(tree.heap, tree.pos, tree.key1, tree.key2, tree.meta, s,
+                             tree.g[s] + h, -tree.g[s])  # fmt: skip
+            s = index.node_next[s]
 
 
 @nb.njit(cache=True, inline="always")
@@ -396,21 +539,51 @@ def _take_space_time(dynamics, index, slot, action):
     return impl
 
 
-def tables(world: SpaceTimeWorld, capacity: int) -> tuple[SpaceTimeIndex, SpaceTimeDynamics]:
+#: The fields of a :class:`SpaceTimeIndex` by node, which a grown index shares with the one it
+#: grows from (:func:`grow`).
+BY_NODE = ("cell_h", "known", "static_hit", "node_head", "static")
+
+
+def tables(
+    world: SpaceTimeWorld, capacity: int, shared: SpaceTimeIndex | None = None
+) -> tuple[SpaceTimeIndex, SpaceTimeDynamics]:
+    """Empty tables of ``capacity`` slots for ``world``; with ``shared``, the fields by node
+    (what the learner knows of the static map, :data:`BY_NODE`) are that index's, not new."""
     bits = max(4, int(capacity - 1).bit_length() + 1)  # the hash at most half full
     a = world.actions
+    by_node: dict[str, Any]
+    if shared is None:
+        by_node = {
+            "cell_h": world.cell_heuristic.copy(),
+            "known": np.zeros(world.cells, dtype=np.int8),
+            "static_hit": np.zeros((world.cells, a), dtype=np.bool_),
+            "node_head": np.full(world.cells, -1, dtype=np.int64),
+            "static": StaticTicks.new(int(world.width), world.cells, int(world.goal)),
+        }
+    else:
+        by_node = {name: getattr(shared, name) for name in BY_NODE}
     index = SpaceTimeIndex(
-        np.full(1 << bits, -1, dtype=np.int64), np.zeros(1 << bits, dtype=np.int64),
-        np.zeros(capacity, dtype=np.int64), np.array([0, bits], dtype=np.int64),
-        np.zeros(capacity, dtype=np.bool_), np.zeros(capacity, dtype=np.int64),
-        np.zeros(capacity), np.zeros((capacity, a), dtype=np.bool_),
-        np.zeros((capacity, a), dtype=np.int64), np.zeros((capacity, a)),
-        np.zeros((capacity, a), dtype=np.int8), world.geometric, world.step_cost,
-        world.cell_heuristic, int(world.goal), world.cells, int(world.horizon),
-        Tree.new(capacity, a), np.zeros(world.cells, dtype=np.int8),
-        np.zeros((world.cells, a), dtype=np.bool_), np.full(world.cells, -1, dtype=np.int64),
-        np.empty(capacity, dtype=np.int64), int(world.width),
-    )  # fmt: skip
+        keys=np.full(1 << bits, -1, dtype=np.int64),
+        slots=np.zeros(1 << bits, dtype=np.int64),
+        ids=np.zeros(capacity, dtype=np.int64),
+        meta=np.array([0, bits], dtype=np.int64),
+        terminal=np.zeros(capacity, dtype=np.bool_),
+        degree=np.zeros(capacity, dtype=np.int64),
+        h=np.zeros(capacity),
+        tried=np.zeros((capacity, a), dtype=np.bool_),
+        next_state=np.zeros((capacity, a), dtype=np.int64),
+        cost=np.zeros((capacity, a)),
+        outcome=np.zeros((capacity, a), dtype=np.int8),
+        geometric=world.geometric,
+        step_cost=world.step_cost,
+        goal=int(world.goal),
+        cells=world.cells,
+        horizon=int(world.horizon),
+        tree=Tree.new(capacity, a),
+        node_next=np.empty(capacity, dtype=np.int64),
+        width=int(world.width),
+        **by_node,
+    )
     dynamics = SpaceTimeDynamics(
         world.geometric, world.legal, world.static_outcome, world.step_cost,
         world.occupied, world.forbidden_moves, int(world.key_ticks), world.cells,
@@ -424,18 +597,16 @@ def grow(
 ) -> tuple[SpaceTimeIndex, SpaceTimeDynamics]:
     """Larger tables holding what ``index`` and ``dynamics`` hold: every slot keeps its number,
     its rows (the learned model, the gate's marks, the search tree's) and its place in its
-    node's list, and the static knowledge is kept; the next search from the start goes on
-    with the tree (:func:`~.search.tree_astar`)."""
+    node's list, and the static knowledge (by node) is shared; the next search from the start
+    goes on with the tree (:func:`~.search.tree_astar`)."""
     used = int(index.meta[0])
     if capacity < used:
         raise ValueError("an index grows to at least the slots it uses")
-    bigger, gate = tables(world, capacity)
+    bigger, gate = tables(world, capacity, index)
     _rehash(index.ids, used, bigger)
     rows = ("terminal", "degree", "h", "tried", "next_state", "cost", "outcome", "node_next")
     for name in rows:
         getattr(bigger, name)[:used] = getattr(index, name)[:used]
-    for name in ("known", "static_hit", "node_head"):
-        getattr(bigger, name)[:] = getattr(index, name)
     gate.queried[:used] = dynamics.queried[:used]
     for name in Tree._fields:
         old, new = getattr(index.tree, name), getattr(bigger.tree, name)
