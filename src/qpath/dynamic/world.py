@@ -12,9 +12,13 @@ learns from the transitions it tries.
   (the static map's outcome codes, as on static maps) are hits: they go to the crashed sink (no
   actions, not terminal: the episode ends there), at the cost of the move, so a hit is never a
   shortcut.
-* Cost: ``1 + eps * octile(move)`` per tick (a wait costs 1), ``eps = 1 / (4 * (horizon + 1))``,
-  so the cheapest path is the earliest arrival and, among those, the least octile cost (the
-  referee's order: the octile part of any path stays below 1).
+* Cost: ``1 + eps * octile(move)`` per tick (a wait costs 1), ``eps`` a power of two about
+  ``1 / (4 * sqrt(2) * (horizon + 1))`` and the diagonal's ``sqrt(2)`` a close dyadic fraction
+  (:func:`step_costs`), so the cheapest path is the earliest arrival and,
+  among those, the least octile cost (the referee's order: the octile part of any path stays
+  below 1/4), and the costs of paths add up exactly in float64: two paths of the same moves in
+  any order cost the same to the bit, which the learner's mended search needs to recognise an
+  equally cheap way to a state.
 * The optimistic assumption (kind ``"space-time"``): an untried move leads to the geometric
   neighbour at the next tick (off the map: the same cell) at its true cost, collision-free; the
   heuristic is the obstacle-free Chebyshev distance in ticks plus ``eps`` times the octile
@@ -36,12 +40,13 @@ the stop rule's), so the learned arrival is the optimum over the scenario's hori
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError, NoPathError
-from ..grid import HIT_OBSTACLE, MOVE_DELTAS, MOVED, Cell, Grid, distance_field, move_costs
+from ..grid import HIT_OBSTACLE, MOVE_DELTAS, MOVED, Cell, Grid, move_costs
 from ..learn.tabular import TabularResult, TabularWorld, train_tabular
 from ..learn.tabular.spacetime import COLLISION, SpaceTimeWorld
 from .referee import occupancy
@@ -53,6 +58,7 @@ __all__ = [
     "learn_arrival",
     "space_time_grid",
     "space_time_world",
+    "step_costs",
     "tick_cost",
 ]
 
@@ -70,9 +76,44 @@ BYTES_PER_STATE = 550
 DENSE_LIMIT_BYTES = 4 * 10**9
 
 
+def _octile_units(horizon: int) -> tuple[int, int, int]:
+    """``(straight, diagonal, bits)``: a move's octile part in units of ``2 ** -bits``, the
+    diagonal's ``round(sqrt(2) * straight)`` with ``straight`` a power of two as large as
+    exactness allows (at most ``2 ** 30``): every path's cost within the horizon is a multiple of
+    ``2 ** -bits`` below ``2 ** (53 - bits)``, exact in float64, and its octile part stays at
+    most 1/4."""
+    ticks_bits = (horizon + 1).bit_length()
+    straight = 1 << max(4, min(30, 48 - 2 * ticks_bits))
+    diagonal = round(math.sqrt(2.0) * straight)
+    bits = math.ceil(math.log2(4 * diagonal * (horizon + 1)))
+    return straight, diagonal, bits
+
+
 def tick_cost(horizon: int) -> float:
-    """``eps`` of the cost ``1 + eps * octile(move)`` in a world of that horizon."""
-    return 1.0 / (4.0 * (horizon + 1))
+    """``eps`` of the cost ``1 + eps * octile(move)`` in a world of that horizon: a power of two
+    about ``1 / (4 * sqrt(2) * (horizon + 1))``, with ``sqrt(2)`` in the diagonal's cost a
+    close dyadic fraction (:func:`step_costs`)."""
+    straight, _, bits = _octile_units(horizon)
+    return straight * 2.0**-bits
+
+
+def step_costs(horizon: int) -> np.ndarray:
+    """The cost of each of the 9 actions (the wait last) in a world of that horizon:
+    ``1 + eps * octile(move)`` (``eps`` from :func:`tick_cost`), where a diagonal's ``sqrt(2)``
+    is a dyadic fraction ``k / 2 ** m`` as close as exactness allows (within ``2 ** -31`` up to
+    255 ticks, ``2 ** -23`` at 4 096), so that the costs of paths add up exactly and equal costs
+    compare equal (the mended search relies on it). Two paths whose octile costs differ by
+    less than ``d * 2 ** -(m + 1)`` (``d``: how many more diagonals one has) could be ordered
+    the other way; the learned cost's check against the referee's (``same_cost``) would show it.
+
+    >>> costs = step_costs(100)
+    >>> float(costs[8]), bool(abs((costs[1] - 1) / (costs[0] - 1) - 2**0.5) < 1e-9)
+    (1.0, True)
+    """
+    straight, diagonal, bits = _octile_units(horizon)
+    units = np.where(np.append(move_costs("octile"), 0.0) > 1.0, diagonal, straight)
+    units[8] = 0
+    return 1.0 + units * 2.0**-bits
 
 
 def space_time_world(scenario: DynamicScenario, horizon: int) -> TabularWorld:
@@ -84,7 +125,6 @@ def space_time_world(scenario: DynamicScenario, horizon: int) -> TabularWorld:
     ticks = horizon + 1
     states = cells * ticks + 1
     sink = states - 1
-    eps = tick_cost(horizon)
     geometric, legal, static_out = _moves(grid)
     # obstacles: occupied[t, node], and swaps: swap[t, node, action] (an obstacle makes the
     # opposite move between t and t + 1)
@@ -109,8 +149,7 @@ def space_time_world(scenario: DynamicScenario, horizon: int) -> TabularWorld:
     outcome = np.where(legal[None], np.where(crash, COLLISION, MOVED), static_out[None]).astype(
         np.int8
     )
-    step_cost = 1.0 + eps * _OCTILE
-    cost = np.broadcast_to(step_cost, (states, ACTIONS)).copy()
+    cost = np.broadcast_to(step_costs(horizon), (states, ACTIONS)).copy()
     model_next = np.full((states, ACTIONS), sink, dtype=np.int64)
     model_next[: horizon * cells] = (later[:, None, None] * cells + nxt_cell).reshape(-1, ACTIONS)
     true_next = np.full((states, ACTIONS), sink, dtype=np.int64)
@@ -123,7 +162,7 @@ def space_time_world(scenario: DynamicScenario, horizon: int) -> TabularWorld:
     terminal = np.zeros(states, dtype=bool)
     terminal[goal:sink:cells] = True
     heuristic = np.zeros(states)
-    heuristic[:sink] = np.tile(_cell_heuristic(scenario, eps), ticks)
+    heuristic[:sink] = np.tile(_cell_heuristic(scenario, horizon), ticks)
     return TabularWorld(
         start=grid.node(scenario.start),
         terminal=terminal,
@@ -153,12 +192,16 @@ def _moves(grid: Grid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return geometric, legal, np.concatenate([trans.outcome, on_block], axis=1)
 
 
-def _cell_heuristic(scenario: DynamicScenario, eps: float) -> np.ndarray:
+def _cell_heuristic(scenario: DynamicScenario, horizon: int) -> np.ndarray:
     """By node: the obstacle-free Chebyshev ticks to the goal plus ``eps`` times the octile
-    distance."""
-    shape, goal = scenario.grid.shape, scenario.goal
-    chebyshev = distance_field(shape, goal, "steps").ravel()
-    return (chebyshev + eps * distance_field(shape, goal, "octile").ravel()).astype(np.float64)
+    distance, its ``sqrt(2)`` that of :func:`step_costs` (exact: each path's cost is at least
+    the heuristic's, to the bit)."""
+    grid, (row, col) = scenario.grid, scenario.goal
+    straight, diagonal, bits = _octile_units(horizon)
+    rows, cols = np.divmod(np.arange(grid.cells, dtype=np.int64), grid.width)
+    dr, dc = np.abs(rows - row), np.abs(cols - col)
+    far, near = np.maximum(dr, dc), np.minimum(dr, dc)
+    return far + ((far - near) * straight + near * diagonal) * 2.0**-bits
 
 
 def space_time_grid(scenario: DynamicScenario, horizon: int) -> SpaceTimeWorld:
@@ -168,7 +211,6 @@ def space_time_grid(scenario: DynamicScenario, horizon: int) -> SpaceTimeWorld:
     makes on first touch, for maps whose dense world would not fit."""
     _check_modeled(scenario)
     grid = scenario.grid
-    eps = tick_cost(horizon)
     geometric, legal, static_out = _moves(grid)
     occ = occupancy(grid, scenario.nodes(horizon + 1))
     return SpaceTimeWorld(
@@ -178,8 +220,8 @@ def space_time_grid(scenario: DynamicScenario, horizon: int) -> SpaceTimeWorld:
         geometric=np.ascontiguousarray(geometric, dtype=np.int64),
         legal=np.ascontiguousarray(legal),
         static_outcome=np.ascontiguousarray(static_out, dtype=np.int8),
-        step_cost=1.0 + eps * _OCTILE,
-        cell_heuristic=_cell_heuristic(scenario, eps),
+        step_cost=step_costs(horizon),
+        cell_heuristic=_cell_heuristic(scenario, horizon),
         forbidden_cells=occ.cells,
         forbidden_moves=occ.moves,
         key_ticks=occ.ticks,
