@@ -52,7 +52,7 @@ FULL = 5
 WALKED, PLAN_COST = 0, 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def plan_from_start(start, terminal, degree, belief, h, rest, search, plan_state, plan_action,
                     state, walked, index):  # fmt: skip
     """The model's plan from the start (:func:`~.search.start_search`: a fresh Adaptive A* on
@@ -77,7 +77,7 @@ def plan_from_start(start, terminal, degree, belief, h, rest, search, plan_state
     return 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def replan(robot, terminal, degree, belief, h, rest, search, plan_state, plan_action,
            path_state, path_action, state, walked, index):  # fmt: skip
     """A new plan from ``robot`` (returns its number of moves, ``-1`` if the model has none,
@@ -171,7 +171,7 @@ def floor_move(s, degree, belief, floor):
     return -1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def seek(robot, terminal, degree, belief, floor, search, plan_state, plan_action, index):
     """Under the terminal assumption (:func:`terminal_floor`): a plan from ``robot`` over tried
     moves to the nearest state (in moves) with an untried move assumed at the ``floor``,
@@ -231,7 +231,7 @@ def seek(robot, terminal, degree, belief, floor, search, plan_state, plan_action
     return moves
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def dyna_chunk(dynamics, start, terminal, degree, belief, h, rest, search, plan_state,
                plan_action, path_state, path_action, state, walked, max_episode_steps,
                step_budget, episode_budget, log, pause_steps, index, floor):  # fmt: skip

@@ -421,7 +421,7 @@ def _best_offer(belief, tree, s):
     return best
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def _repair(terminal, degree, belief, tree):
     """Mend the tree after the model lost moves (hits, learned or inferred, each told through
     :func:`lose`; nothing else changed: a successful move is what the model assumed). Returns

@@ -336,7 +336,7 @@ def _state_of_space_time(index, slot):
     return None
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def _fails_everywhere(index, node, a):
     """Write that move ``a`` of ``node`` fails at every tick: into the rows made (those who have
     not tried it; the tree told) and, through ``static_hit``, the rows made later."""
@@ -413,7 +413,7 @@ def _supported(index, u, stamp):
     return False
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def _raise_ticks(index):
     """Bring ``index.static.ticks`` up to date after moves were learned to fail at every tick
     (their nodes queued by :func:`_fails_everywhere`), and raise the heuristic of the nodes
