@@ -52,7 +52,6 @@ from ..model import (
     BLOCKED,
     H_SCALE,
     free_target,
-    heap_remove,
     heap_set,
     observe_cells,
     untried_fails,
@@ -165,15 +164,17 @@ class StaticTicks(NamedTuple):
     """What the learner's heuristic knows of the static map: ``ticks[node]``, the fewest ticks
     to the goal over the moves not known to fail at every tick (the cells it has not learned
     blocked taken as free; ``cells`` where none is left), kept exact as moves are learned to
-    fail (:func:`_raise_ticks`); with the scratch of that update by node (a heap: ``heap``,
-    ``pos``, ``key``; ``mark``, the nodes ``raised`` and their ``old`` ticks) and ``meta``
-    (the heap's size, the update's stamp)."""
+    fail (:func:`_raise_ticks`); with that update's scratch by node: the nodes whose move just
+    failed (``pending``), a queue (``fifo``), sort keys (``order``), the update's stamps
+    (``mark``: raised, ``queued``), the nodes ``raised`` and their ``old`` ticks; ``meta``:
+    how many are pending, the last stamp."""
 
     ticks: np.ndarray
-    heap: np.ndarray
-    pos: np.ndarray
-    key: np.ndarray
+    pending: np.ndarray
+    fifo: np.ndarray
+    order: np.ndarray
     mark: np.ndarray
+    queued: np.ndarray
     raised: np.ndarray
     old: np.ndarray
     meta: np.ndarray
@@ -187,8 +188,8 @@ class StaticTicks(NamedTuple):
         def ints() -> np.ndarray:
             return np.zeros(cells, dtype=np.int64)
 
-        return cls(ticks, ints(), np.full(cells, -1, dtype=np.int64), np.zeros(cells), ints(),
-                   ints(), ints(), np.zeros(2, dtype=np.int64))  # fmt: skip
+        return cls(ticks, ints(), ints(), ints(), ints(), ints(), ints(), ints(),
+                   np.zeros(2, dtype=np.int64))  # fmt: skip
 
 
 class SpaceTimeIndex(NamedTuple):
@@ -343,10 +344,12 @@ def _fails_everywhere(index, node, a):
     if index.static_hit[node, a]:
         return
     index.static_hit[node, a] = True
-    st = index.static  # node's ticks to the goal may rise (:func:`_raise_ticks`)
-    if st.pos[node] < 0:
-        k = float(st.ticks[node])
-        heap_set(st.heap, st.pos, st.key, st.key, st.meta, node, k, k)
+    st = index.static  # node's ticks to the goal may rise (:func:`_raise_ticks`, whose stamp
+    stamp = st.meta[1] + 1  # marks it queued, once)
+    if st.queued[node] != stamp:
+        st.queued[node] = stamp
+        st.pending[st.meta[0]] = node
+        st.meta[0] += 1
     sink = index.cells * (index.horizon + 1)
     s = index.node_head[node]
     while s >= 0:
@@ -413,6 +416,33 @@ def _supported(index, u, stamp):
     return False
 
 
+@nb.njit(cache=True, inline="always")
+def _heapsort(keys, n):
+    """Sort ``keys[:n]`` in place (heapsort: no memory allocated, as ``_nrt=False`` asks)."""
+    for start in range(n // 2 - 1, -1, -1):  # a max-heap: every parent sifted down
+        _sift(keys, start, n)
+    for end in range(n - 1, 0, -1):  # the largest left to the end
+        keys[0], keys[end] = keys[end], keys[0]
+        _sift(keys, 0, end)
+
+
+@nb.njit(cache=True, inline="always")
+def _sift(keys, i, n):
+    """Sift ``keys[i]`` down the max-heap ``keys[:n]``."""
+    item = keys[i]
+    while True:
+        child = 2 * i + 1
+        if child >= n:
+            break
+        if child + 1 < n and keys[child + 1] > keys[child]:
+            child += 1
+        if keys[child] <= item:
+            break
+        keys[i] = keys[child]
+        i = child
+    keys[i] = item
+
+
 @nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def _raise_ticks(index):
     """Bring ``index.static.ticks`` up to date after moves were learned to fail at every tick
@@ -422,27 +452,49 @@ def _raise_ticks(index):
     Ticks only rise (moves only leave the static map). The update is a decremental BFS: in
     order of their old ticks, a queued node that has lost every move one tick nearer the goal
     (to a node that kept its ticks) is raised and queues the nodes that such a move of theirs
-    reaches it from; the raised ones then get their new ticks, a Dijkstra among them from
-    the nodes that kept theirs. The heuristic ``cell_h + (ticks - Chebyshev ticks)`` stays
-    consistent on the model (a move's tick lowers ``ticks`` by at most one, and ``cell_h``
-    minus the Chebyshev ticks is consistent on the cost beyond a tick) and admissible for the
-    world (the static map has at least these failing moves)."""
+    reaches it from; the raised ones then get their new ticks, a BFS among them from the
+    nodes that kept theirs. Both walk in order of ticks without a heap: a sorted list of the
+    nodes to start from, merged with a queue whose ticks never fall. The heuristic ``cell_h +
+    (ticks - Chebyshev ticks)`` stays consistent on the model (a move's tick lowers ``ticks``
+    by at most one, and ``cell_h`` minus the Chebyshev ticks is consistent on the cost beyond
+    a tick) and admissible for the world (the static map has at least these failing moves)."""
     st = index.static
     ticks = st.ticks
     mark = st.mark
+    fifo = st.fifo
+    order = st.order
     meta = st.meta
-    if meta[0] == 0:
+    pending = meta[0]
+    if pending == 0:
         return
+    meta[0] = 0
     geometric = index.geometric
     hit = index.static_hit
-    unreached = index.cells  # (more than any number of ticks)
+    cells = index.cells
+    unreached = cells  # (more than any number of ticks)
     stamp = meta[1] + 1
     meta[1] = stamp
+    for i in range(pending):  # by old ticks (insertion sort: a few nodes)
+        key = ticks[st.pending[i]] * cells + st.pending[i]
+        j = i
+        while j > 0 and order[j - 1] > key:
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = key
+    # in order of old ticks: the sorted pending nodes merged with the queue (each node queued
+    # is one tick further than the node that queued it, so the queue's ticks never fall)
     count = 0
-    while meta[0] > 0:
-        u = st.heap[0]
-        heap_remove(st.heap, st.pos, st.key, st.key, meta, u)
-        if u == index.goal or ticks[u] >= unreached or _supported(index, u, stamp):
+    i = head = tail = 0
+    while i < pending or head < tail:
+        if head < tail and (i == pending or ticks[fifo[head]] * cells <= order[i]):
+            u = fifo[head]
+            head += 1
+        else:
+            u = order[i] % cells
+            i += 1
+        if mark[u] == stamp or u == index.goal or ticks[u] >= unreached:
+            continue
+        if _supported(index, u, stamp):
             continue
         mark[u] = stamp
         st.raised[count] = u
@@ -451,11 +503,13 @@ def _raise_ticks(index):
         for b in range(8):  # w reaches u by the opposite move, (b + 4) % 8
             w = geometric[u, b]
             if (w != u and not hit[w, (b + 4) & 7] and mark[w] != stamp
-                    and ticks[w] == ticks[u] + 1 and st.pos[w] < 0):  # fmt: skip
-                k = float(ticks[w])
-                heap_set(st.heap, st.pos, st.key, st.key, meta, w, k, k)
+                    and ticks[w] == ticks[u] + 1 and st.queued[w] != stamp):  # fmt: skip
+                st.queued[w] = stamp
+                fifo[tail] = w
+                tail += 1
     for i in range(count):
         ticks[st.raised[i]] = unreached
+    seeds = 0
     for i in range(count):  # the raised, from the nodes that kept their ticks
         u = st.raised[i]
         for a in range(8):
@@ -463,17 +517,27 @@ def _raise_ticks(index):
             if not hit[u, a] and v != u and mark[v] != stamp and ticks[v] + 1 < ticks[u]:
                 ticks[u] = ticks[v] + 1
         if ticks[u] < unreached:
-            k = float(ticks[u])
-            heap_set(st.heap, st.pos, st.key, st.key, meta, u, k, k)
-    while meta[0] > 0:
-        u = st.heap[0]
-        heap_remove(st.heap, st.pos, st.key, st.key, meta, u)
+            order[seeds] = ticks[u] * cells + u
+            seeds += 1
+    _heapsort(order, seeds)
+    # then among them in order of ticks (a BFS: the sorted seeds merged with the queue; a seed
+    # whose ticks fell since is passed over)
+    i = head = tail = 0
+    while i < seeds or head < tail:
+        if head < tail and (i == seeds or ticks[fifo[head]] * cells <= order[i]):
+            u = fifo[head]
+            head += 1
+        else:
+            u = order[i] % cells
+            i += 1
+            if ticks[u] * cells + u != order[i - 1]:
+                continue
         for b in range(8):
             w = geometric[u, b]
             if w != u and mark[w] == stamp and not hit[w, (b + 4) & 7] and ticks[u] + 1 < ticks[w]:
                 ticks[w] = ticks[u] + 1
-                k = float(ticks[w])
-                heap_set(st.heap, st.pos, st.key, st.key, meta, w, k, k)
+                fifo[tail] = w
+                tail += 1
     tree = index.tree
     seen = tree.meta[T_SEEN]
     for i in range(count):
