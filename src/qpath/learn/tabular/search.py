@@ -602,7 +602,8 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
             if not _in_model(belief, u, a):
                 continue
             t = child[u, a]
-            if t < 0 or state_of(index, t) != next_state[u, a]:
+            if t < 0:  # u's first expansion (a move in the model leads where it was assumed
+                # to, so a child once found stays): t's slot, and u listed as its predecessor
                 t = slot_of(index, next_state[u, a])
                 if t < 0:  # the index is full: u goes back on the open list (what it
                     # offered so far stands), for the call after the index has grown
@@ -613,15 +614,10 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
                 if t >= meta[T_SEEN]:
                     _see(tree, index, t)
                 child[u, a] = t
-            code = u * 16 + a  # u is an expanded predecessor of t
-            listed = False
-            for k in range(pred_count[t]):
-                listed = listed or preds[t, k] == code
-            if not listed:
                 if pred_count[t] == room:
                     meta[T_READY] = 0  # (more than the row holds: search afresh next time)
                 else:
-                    preds[t, pred_count[t]] = code
+                    preds[t, pred_count[t]] = u * 16 + a
                     pred_count[t] += 1
             cand = gu + cost[u, a]
             if cand < g[t]:  # (a closed state too: reopened, should float rounding ask)
