@@ -417,6 +417,16 @@ def _supported(index, u, stamp):
 
 
 @nb.njit(cache=True, inline="always")
+def _next_in_order(ticks, cells, fifo, head, tail, order, i, n):
+    """The next node in order of ticks, from the queue ``fifo[head:tail]`` (whose ticks never
+    fall) merged with the sorted keys ``order[i:n]`` (``ticks * cells + node``): ``(node,
+    head, i, key)``, ``key`` the node's sort key if it came from ``order``, else ``-1``."""
+    if head < tail and (i == n or ticks[fifo[head]] * cells <= order[i]):
+        return fifo[head], head + 1, i, -1
+    return order[i] % cells, head, i + 1, order[i]
+
+
+@nb.njit(cache=True, inline="always")
 def _heapsort(keys, n):
     """Sort ``keys[:n]`` in place (heapsort: no memory allocated, as ``_nrt=False`` asks)."""
     for start in range(n // 2 - 1, -1, -1):  # a max-heap: every parent sifted down
@@ -486,12 +496,7 @@ def _raise_ticks(index):
     count = 0
     i = head = tail = 0
     while i < pending or head < tail:
-        if head < tail and (i == pending or ticks[fifo[head]] * cells <= order[i]):
-            u = fifo[head]
-            head += 1
-        else:
-            u = order[i] % cells
-            i += 1
+        u, head, i, _ = _next_in_order(ticks, cells, fifo, head, tail, order, i, pending)
         if mark[u] == stamp or u == index.goal or ticks[u] >= unreached:
             continue
         if _supported(index, u, stamp):
@@ -524,14 +529,9 @@ def _raise_ticks(index):
     # whose ticks fell since is passed over)
     i = head = tail = 0
     while i < seeds or head < tail:
-        if head < tail and (i == seeds or ticks[fifo[head]] * cells <= order[i]):
-            u = fifo[head]
-            head += 1
-        else:
-            u = order[i] % cells
-            i += 1
-            if ticks[u] * cells + u != order[i - 1]:
-                continue
+        u, head, i, key = _next_in_order(ticks, cells, fifo, head, tail, order, i, seeds)
+        if key >= 0 and ticks[u] * cells + u != key:
+            continue
         for b in range(8):
             w = geometric[u, b]
             if w != u and mark[w] == stamp and not hit[w, (b + 4) & 7] and ticks[u] + 1 < ticks[w]:
