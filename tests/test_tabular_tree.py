@@ -216,3 +216,17 @@ def test_the_heuristic_counts_the_ticks_on_the_static_map_learned_so_far(
 def test_tree_beyond_its_codes_is_refused_naming_the_size(slots, actions):
     with pytest.raises(InputError, match=f"asked for {slots:,} of {actions}"):
         Tree.new(slots, actions)
+
+
+def test_a_heuristic_the_learner_could_not_raise_by_whole_ticks_is_refused_naming_the_move():
+    # the learner raises cell_heuristic by whole ticks as it learns the static map: only the
+    # Chebyshev ticks plus a consistent heuristic of the cost beyond a tick stays consistent
+    world = space_time_grid(random_scenario(3, 5, 0.2, 2, 10), 10)
+    world.check()
+    dataclasses.replace(world, cell_heuristic=world.cell_heuristic.round()).check()  # (r = 0)
+    doubled = dataclasses.replace(world, cell_heuristic=2 * world.cell_heuristic)
+    with pytest.raises(InputError, match=r"Chebyshev .* \(node \d+, action \d breaks it\)"):
+        doubled.check()
+    lifted = dataclasses.replace(world, cell_heuristic=world.cell_heuristic + 1.0)
+    with pytest.raises(InputError, match=r"zero at the goal \(goal \d+ breaks it\)"):
+        lifted.check()

@@ -158,6 +158,40 @@ class SpaceTimeWorld:
         keys = self.forbidden_cells
         if keys.size and not (keys[0] >= 0 and keys[-1] < cells * self.key_ticks):
             raise InputError("world.forbidden_cells must be sorted keys node * key_ticks + tick")
+        self._check_heuristic()
+
+    def _check_heuristic(self) -> None:
+        """``cell_heuristic`` must be the Chebyshev ticks to the goal plus a heuristic ``r`` of
+        the cost beyond a tick, zero at the goal and consistent (``r[u] <= step_cost[a] - 1 +
+        r[v]`` for every move ``a`` from ``u`` to ``v``): the learner raises it by whole ticks
+        as it learns the static map (:class:`StaticTicks`), which keeps only such a heuristic
+        consistent, and its stop rule a proof."""
+        rest = self.cell_heuristic - _chebyshev(self.width, self.cells, self.goal)
+        tol = 1e-9 * max(1.0, float(np.abs(self.cell_heuristic).max()))
+        node, action = _inconsistent(rest, self.geometric, self.step_cost, tol)
+        if abs(self.cell_heuristic[self.goal]) > tol or node >= 0:
+            where = f"node {node}, action {action}" if node >= 0 else f"goal {self.goal}"
+            raise InputError(
+                "world.cell_heuristic must be the Chebyshev ticks to the goal plus a consistent "
+                f"heuristic of the cost beyond a tick, zero at the goal ({where} breaks it)"
+            )
+
+
+@nb.njit(cache=True)
+def _inconsistent(rest, geometric, step_cost, tol):
+    """The first ``(node, move)`` with ``rest[node] > step_cost[move] - 1 + rest[target] +
+    tol``, or ``(-1, -1)``."""
+    for u in range(geometric.shape[0]):
+        for a in range(8):
+            if rest[u] > step_cost[a] - 1.0 + rest[geometric[u, a]] + tol:
+                return u, a
+    return -1, -1
+
+
+def _chebyshev(width: int, cells: int, goal: int) -> np.ndarray:
+    """The Chebyshev distance of each node to ``goal`` (int64, by node)."""
+    rows, cols = np.divmod(np.arange(cells, dtype=np.int64), width)
+    return np.maximum(abs(rows - goal // width), abs(cols - goal % width))
 
 
 class StaticTicks(NamedTuple):
@@ -182,8 +216,7 @@ class StaticTicks(NamedTuple):
     @classmethod
     def new(cls, width: int, cells: int, goal: int) -> StaticTicks:
         """Nothing learned yet: the Chebyshev distance to ``goal``."""
-        nodes = np.arange(cells, dtype=np.int64)
-        ticks = np.maximum(abs(nodes // width - goal // width), abs(nodes % width - goal % width))
+        ticks = _chebyshev(width, cells, goal)
 
         def ints() -> np.ndarray:
             return np.zeros(cells, dtype=np.int64)
