@@ -47,7 +47,7 @@ import numpy as np
 from numba.extending import overload
 
 from ...errors import InputError
-from ...grid import HIT_OBSTACLE, MOVED
+from ...grid import HIT_OBSTACLE, MOVED, distance_field
 from ..model import (
     BLOCKED,
     H_SCALE,
@@ -190,8 +190,8 @@ def _inconsistent(rest, geometric, step_cost, tol):
 
 def _chebyshev(width: int, cells: int, goal: int) -> np.ndarray:
     """The Chebyshev distance of each node to ``goal`` (int64, by node)."""
-    rows, cols = np.divmod(np.arange(cells, dtype=np.int64), width)
-    return np.maximum(abs(rows - goal // width), abs(cols - goal % width))
+    shape, cell = (cells // width, width), divmod(goal, width)
+    return distance_field(shape, cell, "steps").ravel().astype(np.int64)
 
 
 class StaticTicks(NamedTuple):
