@@ -517,13 +517,9 @@ def _raise_ticks(index):
     unreached = cells  # (more than any number of ticks)
     stamp = meta[1] + 1
     meta[1] = stamp
-    for i in range(pending):  # by old ticks (insertion sort: a few nodes)
-        key = ticks[st.pending[i]] * cells + st.pending[i]
-        j = i
-        while j > 0 and order[j - 1] > key:
-            order[j] = order[j - 1]
-            j -= 1
-        order[j] = key
+    for i in range(pending):  # by old ticks
+        order[i] = ticks[st.pending[i]] * cells + st.pending[i]
+    _heapsort(order, pending)
     # in order of old ticks: the sorted pending nodes merged with the queue (each node queued
     # is one tick further than the node that queued it, so the queue's ticks never fall)
     count = 0
