@@ -96,9 +96,9 @@ class SpaceTimeWorld:
     map: ``node``); ``legal[node, a]`` and ``static_outcome[node, a]``: whether the move is
     legal on the static map and its outcome code; ``step_cost[a]`` (> 0); ``cell_heuristic``
     (by node, Chebyshev ticks plus a consistent heuristic of the cost beyond a tick, see the
-    module); ``forbidden_cells`` (sorted keys
-    ``node * key_ticks + t``) and ``forbidden_moves`` (sorted keys ``(a * cells + b) *
-    key_ticks + t``: something moves from ``a`` to ``b`` between ``t`` and ``t + 1``);
+    module); ``forbidden_cells`` (sorted keys ``node * key_ticks + t``) and ``forbidden_moves``
+    (sorted keys ``(a * cells + b) * key_ticks + t``: something moves from ``a`` to ``b``
+    between ``t`` and ``t + 1``);
     ``width``: the grid's (nodes ``row * width + col``; actions 0-7 are the moves of
     :data:`~qpath.grid.MOVE_DELTAS`, 8 the wait)."""
 
