@@ -170,7 +170,7 @@ def test_a_full_index_grows_keeping_what_was_learned_and_learning_ends_the_same(
     grid = read_map(movingai_file("lak104d.map"))
     scenario = generate_scenario(grid, obstacles=50, speed=1.0, seed=0)
     roomy = learn_arrival(scenario, dense=False)
-    monkeypatch.setattr(spacetime, "FIRST_CAPACITY", 64)
+    monkeypatch.setattr(spacetime, "first_capacity", lambda world: 64)
     cramped = learn_arrival(scenario, dense=False)
     assert cramped.path == roomy.path and cramped.result.converged
     growths = cramped.result.stats["growths"]

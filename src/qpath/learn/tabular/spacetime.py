@@ -80,7 +80,7 @@ __all__ = ["COLLISION", "SpaceTimeWorld"]
 #: from them because it holds at its tick only.
 COLLISION = 3
 
-#: Slots the index starts with (doubled while it fills up, keeping what was learned:
+#: The fewest slots the index starts with (doubled while it fills up, keeping what was learned:
 #: :func:`grow`). Small: on the small maps a run touches a few thousand states, and its set-up
 #: (allocating and zeroing the tables) costs more than the learning at 65 536 slots.
 FIRST_CAPACITY = 1 << 12
@@ -635,6 +635,14 @@ def _take_space_time(dynamics, index, slot, action):
 #: The fields of a :class:`SpaceTimeIndex` by node, which a grown index shares with the one it
 #: grows from (:func:`grow`).
 BY_NODE = ("cell_h", "known", "static_hit", "node_head", "static")
+
+
+def first_capacity(world: SpaceTimeWorld) -> int:
+    """The slots an index of ``world`` starts with: the power of two at least the map's cells
+    (at least :data:`FIRST_CAPACITY`, at most the world's states). A run touches 0.1 to 0.9
+    states a cell on the benchmark's maps, so it seldom grows (a growth copies every row
+    made); the slots it never touches cost little (their rows are made on first touch)."""
+    return min(world.states, max(FIRST_CAPACITY, 1 << (world.cells - 1).bit_length()))
 
 
 def tables(

@@ -461,7 +461,7 @@ def _run_space_time(world: SpaceTimeWorld, spec: Any, seed: int, progress: Progr
     resolved["kind"] = world.kind
     _make_ready(spec.kind)
     _make_ready("space-time")
-    capacity = min(world.states, spacetime.FIRST_CAPACITY)
+    capacity = spacetime.first_capacity(world)
     seconds = 0.0
     episodes = steps = growths = 0  # of the attempts cut off by a full index
     history = History()
