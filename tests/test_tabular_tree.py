@@ -208,7 +208,9 @@ def test_the_heuristic_counts_the_ticks_on_the_static_map_learned_so_far(
         np.testing.assert_allclose(index.tree.h[made[rows][seen]], expected[seen], atol=1e-9)
         tree = index.tree
         open_ = made[: tree.meta[3]][tree.pos[: tree.meta[3]] >= 0]
-        np.testing.assert_allclose(tree.key1[open_], tree.g[open_] + tree.h[open_], atol=1e-9)
+        places = tree.pos[open_]  # (the open list's keys are held by place)
+        np.testing.assert_allclose(tree.key1[places], tree.g[open_] + tree.h[open_], atol=1e-9)
+        np.testing.assert_array_equal(tree.heap[places], open_)
     assert (index.static.ticks >= chebyshev).all()
 
 
@@ -230,3 +232,44 @@ def test_a_heuristic_the_learner_could_not_raise_by_whole_ticks_is_refused_namin
     lifted = dataclasses.replace(world, cell_heuristic=world.cell_heuristic + 1.0)
     with pytest.raises(InputError, match=r"zero at the goal \(goal \d+ breaks it\)"):
         lifted.check()
+
+
+@given(st.lists(st.tuples(st.integers(0, 15), st.integers(0, 3), st.integers(-2, 2)),
+                max_size=80))  # fmt: skip
+@settings(max_examples=150, deadline=None)
+def test_both_heaps_pop_in_key_order_under_any_inserts_key_changes_and_removals(ops):
+    """``(node, key, op)``: op < 0 removes the node, else sets its key to ``(key, op)``; then
+    every node left is popped. Both heaps (keys by node, keys by place) pop in key order."""
+    from qpath.learn.model import heap_remove, heap_set, keyed_heap_remove, keyed_heap_set
+
+    n = 16
+    heaps = []
+    for keyed in (False, True):
+        heap, pos = np.zeros(n, dtype=np.int64), np.full(n, -1, dtype=np.int64)
+        key1, key2, meta = np.zeros(n), np.zeros(n), np.zeros(1, dtype=np.int64)
+        heaps.append((keyed, heap, pos, key1, key2, meta))
+    expected: dict[int, tuple[float, float]] = {}
+    for node, k1, op in ops:
+        for keyed, *arrays in heaps:
+            if op < 0:
+                (keyed_heap_remove if keyed else heap_remove)(*arrays, node)
+            else:
+                (keyed_heap_set if keyed else heap_set)(*arrays, node, float(k1), float(op))
+        if op < 0:
+            expected.pop(node, None)
+        else:
+            expected[node] = (float(k1), float(op))
+    order = sorted(expected.values())
+    for keyed, heap, pos, key1, key2, meta in heaps:
+        popped = []
+        while meta[0] > 0:
+            node = int(heap[0])
+            assert pos[node] == 0
+            popped.append(expected[node])
+            if keyed:
+                assert (key1[0], key2[0]) == expected[node]
+                keyed_heap_remove(heap, pos, key1, key2, meta, node)
+            else:
+                heap_remove(heap, pos, key1, key2, meta, node)
+        assert popped == order
+        assert (pos == -1).all()

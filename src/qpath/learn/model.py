@@ -229,6 +229,19 @@ def sift_down(heap, pos, key1, key2, size, i, k1, k2):
     return i
 
 
+@nb.njit(cache=True, inline="always")
+def _unlist(pos, meta, node):
+    """Take ``node`` out of a heap's count (size in ``meta[0]``): ``(its place, the last
+    place)``, its place ``-1`` when there is nothing to move (absent, or in the last place)."""
+    i = pos[node]
+    if i < 0:
+        return -1, -1
+    last = meta[0] - 1
+    meta[0] = last
+    pos[node] = -1
+    return (-1 if i == last else i), last
+
+
 @nb.njit(cache=True)
 def heap_set(heap, pos, key1, key2, meta, node, k1, k2):
     """Insert ``node`` with key ``(k1, k2)``, or change its key if it is in the heap (size in
@@ -248,13 +261,8 @@ def heap_set(heap, pos, key1, key2, meta, node, k1, k2):
 @nb.njit(cache=True)
 def heap_remove(heap, pos, key1, key2, meta, node):
     """Remove ``node`` from the heap (no-op if absent)."""
-    i = pos[node]
+    i, last = _unlist(pos, meta, node)
     if i < 0:
-        return
-    last = meta[0] - 1
-    meta[0] = last
-    pos[node] = -1
-    if i == last:
         return
     moved = heap[last]
     k1 = key1[moved]
@@ -263,6 +271,65 @@ def heap_remove(heap, pos, key1, key2, meta, node):
     i = sift_down(heap, pos, key1, key2, last, i, k1, k2)
     heap[i] = moved
     pos[moved] = i
+
+
+# --- the same heap with the keys held by place in the heap ---------------------------------------
+# heap[i] = node, its key (key1[i], key2[i]); pos[node] = i (negative: not in it). A sift reads
+# the keys next to each other in the heap instead of one key a node: on a large open list whose
+# nodes lie far apart in memory, a place of the heap costs one cache miss fewer.
+@nb.njit(cache=True, inline="always")
+def _place(heap, pos, key1, key2, i, node, k1, k2):
+    heap[i] = node
+    key1[i] = k1
+    key2[i] = k2
+    pos[node] = i
+
+
+@nb.njit(cache=True, inline="always")
+def _keyed_sift(heap, pos, key1, key2, size, i, k1, k2):
+    """Where an entry of key ``(k1, k2)`` belongs, from place ``i`` of a heap of ``size`` with
+    that place free: the entries on the way are moved (up the heap, then down)."""
+    while i > 0:
+        parent = (i - 1) >> 1
+        if not (k1 < key1[parent] or (k1 == key1[parent] and k2 < key2[parent])):
+            break
+        _place(heap, pos, key1, key2, i, heap[parent], key1[parent], key2[parent])
+        i = parent
+    while True:
+        child = 2 * i + 1
+        if child >= size:
+            break
+        if child + 1 < size and (key1[child + 1] < key1[child] or (
+                key1[child + 1] == key1[child] and key2[child + 1] < key2[child])):  # fmt: skip
+            child += 1
+        if not (key1[child] < k1 or (key1[child] == k1 and key2[child] < k2)):
+            break
+        _place(heap, pos, key1, key2, i, heap[child], key1[child], key2[child])
+        i = child
+    return i
+
+
+@nb.njit(cache=True)
+def keyed_heap_set(heap, pos, key1, key2, meta, node, k1, k2):
+    """Insert ``node`` with key ``(k1, k2)``, or change its key if it is in the heap (size in
+    ``meta[0]``); the keys are held by place (``key1[0]``: the smallest)."""
+    i = pos[node]
+    if i < 0:
+        i = meta[0]
+        meta[0] = i + 1
+    i = _keyed_sift(heap, pos, key1, key2, meta[0], i, k1, k2)
+    _place(heap, pos, key1, key2, i, node, k1, k2)
+
+
+@nb.njit(cache=True)
+def keyed_heap_remove(heap, pos, key1, key2, meta, node):
+    """Remove ``node`` from the heap of :func:`keyed_heap_set` (no-op if absent)."""
+    i, last = _unlist(pos, meta, node)
+    if i < 0:
+        return
+    moved, k1, k2 = heap[last], key1[last], key2[last]
+    i = _keyed_sift(heap, pos, key1, key2, last, i, k1, k2)
+    _place(heap, pos, key1, key2, i, moved, k1, k2)
 
 
 # --- the lower bound -----------------------------------------------------------------------------

@@ -19,7 +19,15 @@ from numba.extending import overload
 
 from ...errors import InputError
 from ...grid import MOVED
-from ..model import H_SCALE, heap_remove, heap_set, sift_down, sift_up
+from ..model import (
+    H_SCALE,
+    heap_remove,
+    heap_set,
+    keyed_heap_remove,
+    keyed_heap_set,
+    sift_down,
+    sift_up,
+)
 
 __all__: list[str] = []
 
@@ -294,9 +302,10 @@ def model_astar(source, terminal, degree, belief, h, rest, search, plan_state, p
 class Tree(NamedTuple):
     """Scratch of :func:`tree_astar`, kept between its calls: the last search's tree. Per slot:
     ``g``, the ``parent`` state and ``parent_action``, the index's heuristic ``h``, the
-    open list (``heap``, ``pos``: place in it or ``-1``; keys ``key1`` = ``g + h``, ``key2`` =
-    ``-g``), the repair's queue (``work``, ``work_pos``, ``work_size``), its ``mark`` and its
-    ``affected`` list; what the expansions saw: ``child[s, a]`` (the slot move ``a`` of ``s``
+    open list (``heap``, ``pos``: place in it or ``-1``; its keys ``key1`` = ``g + h``, ``key2``
+    = ``-g`` held by place, :func:`~qpath.learn.model.keyed_heap_set`), the repair's queue
+    (``work``, ``work_pos``, ``work_size``), its ``mark`` and its ``affected`` list; what the
+    expansions saw: ``child[s, a]`` (the slot move ``a`` of ``s``
     led to, ``-1`` before ``s`` was expanded) and ``preds[s, :pred_count[s]]`` (the expanded
     states with a move to ``s``, as ``slot * 16 + action``); then ``ends`` (the expanded
     terminal states), ``lost`` (the states whose tree move the model lost since the last
@@ -484,7 +493,7 @@ def _repair(terminal, degree, belief, tree):
                 heap_set(tree.work, tree.work_pos, g, g, work_size, x, g[x], g[x])
     for i in range(count):  # off the tree
         s = tree.affected[i]
-        heap_remove(tree.heap, tree.pos, tree.key1, tree.key2, meta, s)
+        keyed_heap_remove(tree.heap, tree.pos, tree.key1, tree.key2, meta, s)
         g[s] = np.inf
         parent[s] = -1
         parent_action[s] = -1
@@ -493,7 +502,7 @@ def _repair(terminal, degree, belief, tree):
         best = _best_offer(belief, tree, s)
         if best < np.inf:
             g[s] = best
-            heap_set(tree.heap, tree.pos, tree.key1, tree.key2, meta, s, best + tree.h[s],
+            keyed_heap_set(tree.heap, tree.pos, tree.key1, tree.key2, meta, s, best + tree.h[s],
                      -best)  # fmt: skip
     return looked
 
@@ -553,7 +562,7 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
         _see(tree, index, start)
         g[start] = 0.0
         parent[start] = -1
-        heap_set(heap, pos, key1, key2, meta, start, h[start], 0.0)
+        keyed_heap_set(heap, pos, key1, key2, meta, start, h[start], 0.0)
         meta[T_READY] = 1
     else:
         touched += _repair(terminal, degree, belief, tree)
@@ -571,9 +580,9 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
     room = preds.shape[1]
     while meta[T_OPEN] > 0:
         u = heap[0]
-        if best <= key1[u]:
+        if best <= key1[0]:
             break
-        heap_remove(heap, pos, key1, key2, meta, u)
+        keyed_heap_remove(heap, pos, key1, key2, meta, u)
         touched += 1
         gu = g[u]
         p = parent[u]
@@ -583,7 +592,7 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
             gu = _best_offer(belief, tree, u)
             g[u] = gu
             if gu < np.inf:
-                heap_set(heap, pos, key1, key2, meta, u, gu + h[u], -gu)
+                keyed_heap_set(heap, pos, key1, key2, meta, u, gu + h[u], -gu)
             else:
                 parent[u] = -1
             continue
@@ -607,7 +616,7 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
                 t = slot_of(index, next_state[u, a])
                 if t < 0:  # the index is full: u goes back on the open list (what it
                     # offered so far stands), for the call after the index has grown
-                    heap_set(heap, pos, key1, key2, meta, u, gu + h[u], -gu)
+                    keyed_heap_set(heap, pos, key1, key2, meta, u, gu + h[u], -gu)
                     meta[T_ENDS] = ends
                     meta[T_TOUCHED] = touched
                     return np.inf, -2
@@ -624,7 +633,7 @@ def tree_astar(start, terminal, degree, belief, tree, plan_state, plan_action, i
                 g[t] = cand
                 parent[t] = u
                 parent_action[t] = a
-                heap_set(heap, pos, key1, key2, meta, t, cand + h[t], -cand)
+                keyed_heap_set(heap, pos, key1, key2, meta, t, cand + h[t], -cand)
     meta[T_ENDS] = ends
     meta[T_TOUCHED] = touched
     if found < 0:

@@ -52,7 +52,7 @@ from ..model import (
     BLOCKED,
     H_SCALE,
     free_target,
-    heap_set,
+    keyed_heap_set,
     observe_cells,
     untried_fails,
 )
@@ -579,7 +579,7 @@ def _raise_ticks(index):
             if s < seen:
                 tree.h[s] = h
                 if tree.pos[s] >= 0:
-                    heap_set(tree.heap, tree.pos, tree.key1, tree.key2, tree.meta, s,
+                    keyed_heap_set(tree.heap, tree.pos, tree.key1, tree.key2, tree.meta, s,
                              tree.g[s] + h, -tree.g[s])  # fmt: skip
             s = index.node_next[s]
 
