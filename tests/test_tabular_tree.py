@@ -273,3 +273,20 @@ def test_both_heaps_pop_in_key_order_under_any_inserts_key_changes_and_removals(
                 heap_remove(heap, pos, key1, key2, meta, node)
         assert popped == order
         assert (pos == -1).all()
+
+
+@pytest.mark.parametrize("stride", [1, 8, 64, 1000])
+def test_the_index_finds_every_state_it_made_however_the_states_are_spaced(stride):
+    """The hash keeps runs of 8 states in one block (``_home``); states all in one offset of
+    the blocks, or far apart, still get distinct slots, are found again, and a full index says
+    so (``-1``) instead of probing for ever."""
+    world = space_time_grid(random_scenario(3, 5, 0.2, 2, 10), 25_000)
+    capacity = 300
+    assert capacity * stride < world.states - 1  # (states of the world, not its sink)
+    index, _ = spacetime.tables(world, capacity)
+    states = [i * stride for i in range(capacity)]
+    slots = [spacetime.make_slot(index, s) for s in states]
+    assert slots == list(range(capacity))
+    assert [spacetime.make_slot(index, s) for s in states[::-1]] == slots[::-1]
+    np.testing.assert_array_equal(index.ids[:capacity], states)
+    assert spacetime.make_slot(index, capacity * stride) == -1

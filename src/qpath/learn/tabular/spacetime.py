@@ -282,9 +282,14 @@ class SpaceTimeDynamics(NamedTuple):
 
 
 @nb.njit(cache=True, inline="always")
-def _mix(state, bits):
-    x = np.uint64(state) * np.uint64(0x9E3779B97F4A7C15)
-    return np.int64(x >> np.uint64(64 - bits))
+def _home(state, bits):
+    """The first place of ``state`` in the hash of ``2 ** bits`` places (linear probing from
+    there): the 8 states ``8 * b .. 8 * b + 7`` (a run of a row's cells at one tick) have
+    their homes in one block of 8 places (a cache line), the block picked by Fibonacci hashing
+    of ``b``. The moves of a state lead to three such runs, so making or finding its children
+    reads about three lines of the hash instead of nine."""
+    x = np.uint64(state >> 3) * np.uint64(0x9E3779B97F4A7C15)
+    return (np.int64(x >> np.uint64(67 - bits)) << 3) | (state & 7)
 
 
 @overload(slot_of, inline="always")
@@ -295,7 +300,7 @@ def _slot_of_space_time(index, state):
     def impl(index, state):
         keys = index.keys
         mask = keys.shape[0] - 1
-        k = _mix(state, index.meta[1])
+        k = _home(state, index.meta[1])
         while keys[k] != -1:
             if keys[k] == state:
                 return index.slots[k]
@@ -725,7 +730,7 @@ def _rehash(ids, used, index):
     mask = keys.shape[0] - 1
     for slot in range(used):
         state = ids[slot]
-        k = _mix(state, index.meta[1])
+        k = _home(state, index.meta[1])
         while keys[k] != -1:
             k = (k + 1) & mask
         keys[k] = state
