@@ -305,13 +305,12 @@ class Tree(NamedTuple):
     open list (``heap``, ``pos``: place in it or ``-1``; its keys ``key1`` = ``g + h``, ``key2``
     = ``-g`` held by place, :func:`~qpath.learn.model.keyed_heap_set`), the repair's queue
     (``work``, ``work_pos``, ``work_size``), its ``mark`` and its ``affected`` list; what the
-    expansions saw: ``child[s, a]`` (the slot move ``a`` of ``s``
-    led to, ``-1`` before ``s`` was expanded) and ``preds[s, :pred_count[s]]`` (the expanded
-    states with a move to ``s``, as ``slot * 16 + action``); then ``ends`` (the expanded
-    terminal states), ``lost`` (the states whose tree move the model lost since the last
-    search, :func:`lose`) and ``meta`` (the ``T_*`` slots). A slot's row is made when the
-    search first sees the slot, so the arrays start uninitialised (no memory page is touched
-    before it is used)."""
+    expansions saw: ``child[s, a]`` (the slot move ``a`` of ``s`` led to, ``-1`` before ``s``
+    was expanded) and ``preds[s, :pred_count[s]]`` (the expanded states with a move to ``s``,
+    as ``slot * 16 + action``); then ``ends`` (the expanded terminal states), ``lost`` (the
+    states whose tree move the model lost since the last search, :func:`lose`) and ``meta``
+    (the ``T_*`` slots). A slot's row is made when the search first sees the slot, so the
+    arrays start uninitialised (no memory page is touched before it is used)."""
 
     g: np.ndarray
     h: np.ndarray
