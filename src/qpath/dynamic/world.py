@@ -111,7 +111,7 @@ def step_costs(horizon: int) -> np.ndarray:
     (1.0, True)
     """
     straight, diagonal, bits = _octile_units(horizon)
-    units = np.where(np.append(move_costs("octile"), 0.0) > 1.0, diagonal, straight)
+    units = np.where(_OCTILE > 1.0, diagonal, straight)
     units[8] = 0
     return 1.0 + units * 2.0**-bits
 

@@ -90,11 +90,6 @@ def slot_of(index, state):
     raise NotImplementedError
 
 
-def state_of(index, slot):
-    """The state held in ``slot`` (numba-only, overloaded per index type)."""
-    raise NotImplementedError
-
-
 def base_heuristic(index, slot):
     """The index's (consistent) heuristic of the state in ``slot``, as it is now. Numba-only
     (overloaded per index type that supports :func:`tree_astar`)."""
@@ -131,13 +126,6 @@ def _is(typ: object, cls: type) -> bool:
 def _slot_of_dense(index, state):
     if _is(index, DenseIndex):
         return lambda index, state: state
-    return None
-
-
-@overload(state_of, inline="always")
-def _state_of_dense(index, slot):
-    if _is(index, DenseIndex):
-        return lambda index, slot: slot
     return None
 
 

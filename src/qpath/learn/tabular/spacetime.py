@@ -67,7 +67,6 @@ from .search import (
     observe,
     slot_of,
     start_search,
-    state_of,
     take,
     tree_astar,
 )
@@ -368,13 +367,6 @@ def _start_search_space_time(start, terminal, degree, belief, h, rest, search, p
     return impl
 
 
-@overload(state_of, inline="always")
-def _state_of_space_time(index, slot):
-    if _is(index, SpaceTimeIndex):
-        return lambda index, slot: index.ids[slot]
-    return None
-
-
 @nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # (numba's own option)
 def _fails_everywhere(index, node, a):
     """Write that move ``a`` of ``node`` fails at every tick: into the rows made (those who have
@@ -646,7 +638,9 @@ def first_capacity(world: SpaceTimeWorld) -> int:
     """The slots an index of ``world`` starts with: the power of two at least the map's cells
     (at least :data:`FIRST_CAPACITY`, at most the world's states). A run touches 0.1 to 0.9
     states a cell on the benchmark's maps, so it seldom grows (a growth copies every row
-    made); the slots it never touches cost little (their rows are made on first touch)."""
+    made). The rows of the slots it never touches are never written, but the hash and the
+    search's scratch are, for every slot (a few ms at 2**18 slots: a short run on a large map
+    pays them)."""
     return min(world.states, max(FIRST_CAPACITY, 1 << (world.cells - 1).bit_length()))
 
 
